@@ -1,0 +1,40 @@
+"""``ogamus bench TARGET --json``: benchmarks that print JSON. Timings live here, never in tests.
+
+Each target names a ``module:function`` taking the parsed arguments and returning a JSON-able dict;
+the module is imported only when its target runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from ogamus.core.registry import resolve_reference
+
+TARGETS: dict[str, str] = {
+    "sim": "ogamus.sim.bench:bench_sim",
+    "agent": "ogamus.agent.bench:bench_agent",
+    "record": "recorder.bench:bench_record",
+    "eval": "ogamus.eval.bench:bench_eval",
+}
+
+
+def add_bench_parser(sub: Any) -> None:
+    parser: argparse.ArgumentParser = sub.add_parser("bench", help="benchmarks (JSON on stdout with --json)")
+    parser.add_argument("target", choices=sorted(TARGETS))
+    parser.add_argument("--json", action="store_true", help="print only the JSON result")
+    parser.add_argument("--steps", type=int, default=None, help="steps to time (target default if omitted)")
+    parser.add_argument("--layout", action="append", default=None, help="layouts to bench (repeatable)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.set_defaults(func=run_bench)
+
+
+def run_bench(args: argparse.Namespace) -> int:
+    result: dict[str, Any] = resolve_reference(TARGETS[args.target], "benchmark")(args)
+    if args.json:
+        print(json.dumps(result, indent=2, sort_keys=True))
+    else:
+        for key, value in sorted(result.items()):
+            print(f"{key:>28}: {json.dumps(value)}")
+    return 0
