@@ -17,6 +17,8 @@ TARGETS: dict[str, str] = {
     "agent": "ogamus.agent.bench:bench_agent",
     "record": "recorder.bench:bench_record",
     "eval": "ogamus.eval.bench:bench_eval",
+    "mapping": "ogamus.mapping.bench:bench_mapping",
+    "planner": "ogamus.planning.bench:bench_planner",
 }
 
 

@@ -1,1 +1,87 @@
-"""replay."""
+"""Replay: re-run perception over recordings with swapped detectors/predictors, diff beliefs, show them.
+
+* ``reanalyze(reader, pipeline)`` / ``replay_steps`` (``replay.reanalysis``): the recorded observations
+  through ``PerceptionPipeline.perceive`` again; ``pipeline_from_recording`` rebuilds the recording's own.
+* ``replay_recording`` / ``replay_directory`` (``replay.runner``): write a new MCAP per recording and
+  a diff (``replay.diff``) against the logged belief and the ground truth.
+* ``export_rrd`` / ``to_rerun`` (``replay.rerun_export``) and ``plot_episode`` (``replay.plot``).
+
+Names are imported lazily, so ``import replay`` (and ``replay.cli``) stays light.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from replay.diff import EpisodeDiff, StepDiff, diff_beliefs, score_belief
+    from replay.errors import MissingSensorsError, ReplayError, ReplayStepError
+    from replay.plot import plot_episode
+    from replay.reanalysis import (
+        ReplayedStep,
+        StepFailure,
+        check_replayable,
+        pipeline_from_recording,
+        reanalyze,
+        replay_steps,
+    )
+    from replay.rerun_export import episode_blueprint, export_rrd, to_rerun
+    from replay.runner import ReplayOptions, ReplayOutcome, replay_directory, replay_recording
+
+_EXPORTS: dict[str, str] = {
+    "EpisodeDiff": "replay.diff",
+    "StepDiff": "replay.diff",
+    "diff_beliefs": "replay.diff",
+    "score_belief": "replay.diff",
+    "MissingSensorsError": "replay.errors",
+    "ReplayError": "replay.errors",
+    "ReplayStepError": "replay.errors",
+    "plot_episode": "replay.plot",
+    "ReplayedStep": "replay.reanalysis",
+    "StepFailure": "replay.reanalysis",
+    "check_replayable": "replay.reanalysis",
+    "pipeline_from_recording": "replay.reanalysis",
+    "reanalyze": "replay.reanalysis",
+    "replay_steps": "replay.reanalysis",
+    "episode_blueprint": "replay.rerun_export",
+    "export_rrd": "replay.rerun_export",
+    "to_rerun": "replay.rerun_export",
+    "ReplayOptions": "replay.runner",
+    "ReplayOutcome": "replay.runner",
+    "replay_directory": "replay.runner",
+    "replay_recording": "replay.runner",
+}
+
+__all__ = [
+    "EpisodeDiff",
+    "MissingSensorsError",
+    "ReplayError",
+    "ReplayOptions",
+    "ReplayOutcome",
+    "ReplayStepError",
+    "ReplayedStep",
+    "StepDiff",
+    "StepFailure",
+    "check_replayable",
+    "diff_beliefs",
+    "episode_blueprint",
+    "export_rrd",
+    "pipeline_from_recording",
+    "plot_episode",
+    "reanalyze",
+    "replay_directory",
+    "replay_recording",
+    "replay_steps",
+    "score_belief",
+    "to_rerun",
+]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'replay' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value

@@ -335,22 +335,28 @@ class ObjectBelief:
     last_seen: int
     bbox: Box | None = None  # box of the latest sighting (None if not seen this step)
     seen_now: bool = False  # detected at the current step
+    # estimated axis-aligned extent (min corner, max corner) in the map frame; ``position`` is the mean
+    # back-projected point, which need not be the centre of this box (it sits on the visible surface)
+    bounds: tuple[Vec3, Vec3] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {"id": self.id, "cls": self.cls, "position": list(self.position), "size": list(self.size),
                 "sightings": self.sightings, "score": self.score, "first_seen": self.first_seen,
                 "last_seen": self.last_seen, "bbox": None if self.bbox is None else list(self.bbox),
-                "seen_now": self.seen_now}
+                "seen_now": self.seen_now,
+                "bounds": None if self.bounds is None else [list(self.bounds[0]), list(self.bounds[1])]}
 
     @staticmethod
     def from_dict(d: Mapping[str, Any]) -> ObjectBelief:
         b = d.get("bbox")
+        lo_hi = d.get("bounds")
         return ObjectBelief(
             id=str(d["id"]), cls=str(d["cls"]), position=_vec3(d["position"]), size=_vec3(d["size"]),
             sightings=int(d["sightings"]), score=float(d["score"]), first_seen=int(d["first_seen"]),
             last_seen=int(d["last_seen"]),
             bbox=None if b is None else (int(b[0]), int(b[1]), int(b[2]), int(b[3])),
             seen_now=bool(d.get("seen_now", False)),
+            bounds=None if lo_hi is None else (_vec3(lo_hi[0]), _vec3(lo_hi[1])),
         )
 
 

@@ -1,0 +1,458 @@
+"""The OGAMUS agent loop (Lamanna et al., KR 2022, Algorithm 1).
+
+plan -> (no plan) explore -> compile the first abstract action into low-level actions -> execute ->
+perceive -> update belief and map -> check the goal -> STOP.
+
+The agent knows the world only through the ``Env`` protocol and reports every step to its observers.
+The planner is called only when the plan could have changed: at the start, after an abstract action
+ended (done or failed), and while exploring when the goal-relevant part of the belief changed.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import Counter, deque
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from ogamus.core.classes import CONTAINER, OPENABLE
+from ogamus.core.errors import ConfigError
+from ogamus.core.types import (
+    Action,
+    ActionKind,
+    ActionResult,
+    Atom,
+    Belief,
+    Env,
+    EpisodeInfo,
+    EpisodeSpec,
+    ObjectBelief,
+    Observation,
+    Observer,
+    PlanRecord,
+    StepRecord,
+)
+from ogamus.mapping import EXPLORERS, MapConfig, NavigationGoal, Navigator, OccupancyMap, look_around_actions
+from ogamus.perception.pipeline import PerceptionPipeline, PipelineConfig
+from ogamus.planning import PLANNERS, Goal, PlanCache, PlanResult, PlanStatus, PlanStep, build_problem, load_domain
+
+# predicates that change with every move of the agent: they do not make a new plan necessary
+VOLATILE_PREDICATES: frozenset[str] = frozenset({"close_to", "viewing"})
+
+
+@dataclass(frozen=True)
+class AgentConfig:
+    detector: str = "gt"
+    detector_args: Mapping[str, Any] = field(default_factory=dict)
+    predictor: str = "gt"
+    predictor_args: Mapping[str, Any] = field(default_factory=dict)
+    explorer: str = "frontier"
+    explorer_args: Mapping[str, Any] = field(default_factory=dict)
+    planner: str = "fast-downward"
+    planner_timeout: float = 10.0
+    epsilon: float = 0.1
+    min_sightings: int = 2
+    approach_distance: float = 1.0  # navigate to within this horizontal distance of an object
+    max_action_failures: int = 3  # failed attempts of one abstract action before giving up on it
+    seed: int = 0
+    map: MapConfig = field(default_factory=MapConfig)
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.epsilon < 1.0:
+            raise ConfigError(f"epsilon must be in (0, 1), got {self.epsilon}")
+        if self.min_sightings < 1:
+            raise ConfigError(f"min_sightings must be >= 1, got {self.min_sightings}")
+        if self.planner_timeout <= 0:
+            raise ConfigError(f"planner_timeout must be positive, got {self.planner_timeout}")
+        if not 0.3 <= self.approach_distance <= 1.5:
+            raise ConfigError(f"approach_distance must be in [0.3, 1.5] m, got {self.approach_distance}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "detector": self.detector, "detector_args": dict(self.detector_args),
+            "predictor": self.predictor, "predictor_args": dict(self.predictor_args),
+            "explorer": self.explorer, "explorer_args": dict(self.explorer_args),
+            "planner": self.planner, "planner_timeout": self.planner_timeout, "epsilon": self.epsilon,
+            "min_sightings": self.min_sightings, "approach_distance": self.approach_distance,
+            "max_action_failures": self.max_action_failures, "seed": self.seed,
+        }
+
+
+@dataclass(frozen=True)
+class AgentOutcome:
+    """What the agent itself knows at the end of an episode (metrics need ground truth: see eval)."""
+
+    steps: int
+    stopped: bool  # the agent executed Stop (believing the goal reached)
+    reason: str
+    path_length: float
+    planner_calls: int
+    final_observation: Observation
+    final_belief: Belief
+    stage_seconds: Mapping[str, float] = field(default_factory=dict)  # wall time per stage, for benchmarks
+
+
+@dataclass
+class _Routine:
+    """Low-level work for one abstract action (or an exploration goal)."""
+
+    label: str
+    step: PlanStep | None  # None for exploration
+    kind: str  # "navigate", "primitive", "look_around", "stop"
+    goal: NavigationGoal | None = None
+    target_id: str | None = None
+    queue: deque[Action] = field(default_factory=deque)
+    faced: bool = False
+    failures: int = 0
+
+
+class Agent:
+    """One agent, reusable across episodes; all per-episode state lives in ``run``."""
+
+    def __init__(self, config: AgentConfig) -> None:
+        self.config = config
+        self.pipeline = PerceptionPipeline.from_names(
+            detector=config.detector, predictor=config.predictor,
+            detector_args=dict(config.detector_args), predictor_args=dict(config.predictor_args),
+            config=PipelineConfig.with_epsilon(config.epsilon),
+        )
+        self.planner = PLANNERS.create(config.planner)
+
+    def episode_info(self, spec: EpisodeSpec, domain_text: str, simulator: str, code_version: str) -> EpisodeInfo:
+        return EpisodeInfo(spec, domain_text, self.config.to_dict(), code_version, simulator)
+
+    def run(
+        self,
+        env: Env,
+        spec: EpisodeSpec,
+        *,
+        observers: Sequence[Observer] = (),
+        info: EpisodeInfo | None = None,
+        on_progress: Callable[[int], None] | None = None,
+    ) -> AgentOutcome:
+        from ogamus import __version__
+
+        domain = load_domain(spec.domain)
+        goal = Goal.parse(spec.goal)
+        goal.check(domain)
+        episode = _Episode(self, domain, goal, spec)
+        observation = env.reset(spec)
+        info = info or self.episode_info(spec, domain.text, type(env).__name__, __version__)
+        for observer in observers:
+            observer.on_episode_start(info)
+        belief = Belief()
+        stopped, reason = False, "budget"
+        steps = 0
+        clock = _StageClock()
+        for t in range(spec.max_steps):
+            with clock("perception"):
+                perception = self.pipeline.perceive(observation, belief)
+            belief = perception.belief
+            with clock("mapping"):
+                grid_changed = episode.update_map(observation)
+            with clock("planning"):
+                action, plan = episode.decide(observation, belief)
+            with clock("environment"):
+                next_observation, result = env.step(action)
+            episode.after(action, result, observation)
+            record = StepRecord(
+                step=observation.step, time=observation.time, observation=observation,
+                detections=perception.detections, belief=belief,
+                grid=episode.grid.snapshot() if grid_changed else None, plan=plan, action=action, result=result,
+            )
+            for observer in observers:
+                observer.on_step(record)
+            steps = t + 1
+            if on_progress is not None:
+                on_progress(steps)
+            observation = next_observation
+            if action.kind is ActionKind.STOP:
+                stopped, reason = True, "stop"
+                break
+        return AgentOutcome(steps, stopped, reason, episode.path_length, episode.planner_calls, observation, belief,
+                            dict(clock.seconds))
+
+
+class _StageClock:
+    """Accumulates wall time per named stage (``with clock("mapping"): ...``)."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = {}
+        self._stage = ""
+        self._start = 0.0
+
+    def __call__(self, stage: str) -> _StageClock:
+        self._stage = stage
+        return self
+
+    def __enter__(self) -> None:
+        self._start = time.perf_counter()
+
+    def __exit__(self, *exc: object) -> None:
+        elapsed = time.perf_counter() - self._start
+        self.seconds[self._stage] = self.seconds.get(self._stage, 0.0) + elapsed
+
+
+class _Episode:
+    """Per-episode executive: plan bookkeeping, routines, map and exploration state."""
+
+    def __init__(self, agent: Agent, domain: Any, goal: Goal, spec: EpisodeSpec) -> None:
+        self.agent = agent
+        self.config = agent.config
+        self.domain = domain
+        self.goal = goal
+        self.goal_types = goal.types()
+        self.spec = spec
+        self.grid = OccupancyMap(self.config.map)
+        self.navigator = Navigator()
+        self.explorer = EXPLORERS.create(self.config.explorer, **dict(self.config.explorer_args))
+        self.explorer.reset()
+        self.rng = np.random.default_rng([self.config.seed, _stable_hash(spec.episode)])
+        self.cache = PlanCache()
+        self.plan: list[PlanStep] = []
+        self.plan_status = "none"
+        self.plan_message = ""
+        self.planner_calls = 0
+        self.routine: _Routine | None = None
+        self.need_plan = True
+        self.last_signature: tuple[Any, ...] | None = None
+        self.path_length = 0.0
+        self.inspected: set[str] = set()
+        self.failed_objects: Counter[str] = Counter()
+
+    # ----------------------------------------------------------------- perception side
+
+    def update_map(self, observation: Observation) -> bool:
+        changed = self.grid.update(observation.depth, observation.intrinsics, observation.pose)
+        if (
+            observation.last_action is not None
+            and observation.last_action.kind is ActionKind.MOVE_AHEAD
+            and observation.last_result is not None
+            and not observation.last_result.success
+        ):
+            pose = observation.pose
+            yaw = math.radians(pose.yaw)
+            self.grid.mark_blocked(pose.x + 0.3 * math.cos(yaw), pose.y + 0.3 * math.sin(yaw))
+            changed = True
+        return bool(changed)
+
+    def after(self, action: Action, result: ActionResult, observation: Observation) -> None:
+        if action.kind is ActionKind.MOVE_AHEAD and result.success:
+            self.path_length += 0.25
+        routine = self.routine
+        if routine is None:
+            return
+        if not result.success and action.kind is not ActionKind.MOVE_AHEAD:
+            routine.failures += 1
+            routine.queue.clear()
+            routine.faced = False
+            if routine.failures >= self.config.max_action_failures:
+                self._give_up(routine, f"{action} failed: {result.reason}")
+        elif not result.success:
+            routine.failures += 1
+            if routine.failures >= 4 * self.config.max_action_failures:
+                self._give_up(routine, f"blocked while moving: {result.reason}")
+
+    def _give_up(self, routine: _Routine, why: str) -> None:
+        if routine.target_id is not None:
+            self.failed_objects[routine.target_id] += 1
+        if routine.step is None and routine.goal is not None:
+            self.explorer.mark_unreachable(routine.goal)
+        self.plan_message = f"gave up on {routine.label}: {why}"
+        self.routine = None
+        self.plan = []
+        self.need_plan = True
+
+    # ----------------------------------------------------------------- deciding
+
+    def confirmed(self, belief: Belief) -> list[ObjectBelief]:
+        return [o for o in belief.objects if o.sightings >= self.config.min_sightings]
+
+    def relevant(self, belief: Belief) -> list[ObjectBelief]:
+        """Confirmed objects of the classes the goal mentions, minus ones we repeatedly failed on."""
+        return [
+            o for o in self.confirmed(belief)
+            if o.cls in self.goal_types and self.failed_objects[o.id] < 2
+        ]
+
+    def signature(self, belief: Belief) -> tuple[Any, ...]:
+        ids = {o.id for o in self.relevant(belief)}
+        atoms = sorted(
+            str(a) for a in belief.state
+            if a.predicate not in VOLATILE_PREDICATES and all(x in ids for x in a.args)
+        )
+        return (tuple(sorted(ids)), tuple(atoms), belief.holding)
+
+    def goal_reached(self, belief: Belief) -> bool:
+        objects = {o.id: o.cls for o in self.confirmed(belief)}
+        return self.goal.holds(objects, belief.state)
+
+    def decide(self, observation: Observation, belief: Belief) -> tuple[Action, PlanRecord]:
+        replanned = False
+        if self.goal_reached(belief):
+            return Action(ActionKind.STOP), self._record("goal reached", replanned)
+        signature = self.signature(belief)
+        exploring = self.routine is not None and self.routine.step is None
+        if (self.routine is None and self.need_plan) or (
+            (self.routine is None or exploring) and signature != self.last_signature
+        ):
+            replanned = self._replan(belief)
+            self.last_signature = signature
+            if replanned and self.plan and exploring:
+                self.routine = None  # a plan beats exploring
+        for _ in range(8):  # a routine may finish at once; try the next one, never loop forever
+            if self.routine is None:
+                self.routine = self._next_routine(belief, observation)
+            action = self._routine_action(self.routine, belief, observation)
+            if action is not None:
+                return action, self._record(self.routine.label, replanned)
+            finished = self.routine
+            self.routine = None
+            if finished.step is not None:
+                if self.plan and self.plan[0] == finished.step:
+                    self.plan.pop(0)
+                self.need_plan = True  # re-check the rest of the plan against the new belief
+                if not (self.routine is None and self.plan):
+                    replanned = self._replan(belief) or replanned
+                    self.last_signature = signature
+        return Action(ActionKind.ROTATE_LEFT), self._record("idle: turning to look around", replanned)
+
+    def _record(self, subgoal: str, replanned: bool) -> PlanRecord:
+        return PlanRecord(self.plan_status, tuple(str(s) for s in self.plan), self.planner_calls, replanned,
+                          self.plan_message, subgoal)
+
+    def _replan(self, belief: Belief) -> bool:
+        objects = {o.id: o.cls for o in self.relevant(belief)}
+        self.need_plan = False
+        if not objects or not self._types_present(objects):
+            self.plan, self.plan_status, self.plan_message = [], "exploring", "goal objects not found yet"
+            return False
+        state = {a for a in belief.state if all(x in objects for x in a.args)}
+        problem = build_problem(self.domain, objects, state, self.goal)
+        before = self.cache.misses
+        result: PlanResult = self.cache.solve(self.agent.planner, problem, self.config.planner_timeout)
+        if self.cache.misses != before:
+            self.planner_calls += 1
+        self.plan_status = result.status.value
+        self.plan_message = result.message
+        self.plan = list(result.plan) if result.status is PlanStatus.SOLVED else []
+        if result.status is PlanStatus.SOLVED:
+            self.plan = [s for s in self.plan if s.name != "stop"]
+        return True
+
+    def _types_present(self, objects: Mapping[str, str]) -> bool:
+        return self.goal_types <= set(objects.values())
+
+    def _next_routine(self, belief: Belief, observation: Observation) -> _Routine:
+        if self.plan:
+            return self._compile(self.plan[0], belief)
+        inspect = self._container_to_inspect(belief, observation)
+        if inspect is not None:
+            return inspect
+        goal = self.explorer.next_goal(self.grid, belief, observation.pose, self.rng)
+        if goal is None:
+            return _Routine("explore: look around", None, "look_around",
+                            queue=deque(Action(ActionKind.ROTATE_LEFT) for _ in range(12)))
+        label = f"explore: go to ({goal.x:.2f}, {goal.y:.2f})"
+        return _Routine(label, None, "navigate", goal=goal)
+
+    def _container_to_inspect(self, belief: Belief, observation: Observation) -> _Routine | None:
+        """A closed container may hide a goal object: open it while goal objects are missing."""
+        found = {o.cls for o in self.relevant(belief)}
+        if self.goal_types <= found or belief.holding is not None:
+            return None
+        candidates = [
+            o for o in self.confirmed(belief)
+            if o.cls in CONTAINER and o.cls in OPENABLE and o.id not in self.inspected
+            and Atom("open", (o.id,)) not in belief.state and self.failed_objects[o.id] < 2
+        ]
+        if not candidates:
+            return None
+        pose = observation.pose
+        nearest = min(candidates, key=lambda o: math.dist(o.position[:2], (pose.x, pose.y)))
+        if math.dist(nearest.position[:2], (pose.x, pose.y)) > 4.0:
+            return None
+        self.inspected.add(nearest.id)
+        step = PlanStep("open", (nearest.id,))
+        routine = self._compile(step, belief)
+        routine.step = None  # exploration, not part of a plan
+        routine.label = f"explore: inspect {nearest.id}"
+        return routine
+
+    def _compile(self, step: PlanStep, belief: Belief) -> _Routine:
+        """Abstract action -> low-level routine. The last argument names the object acted on."""
+        name = step.name
+        label = str(step)
+        if name == "stop":
+            return _Routine(label, step, "stop")
+        target_id = step.args[-1] if step.args else None
+        try:
+            target = belief.object(target_id) if target_id else None
+        except KeyError:
+            target = None
+        if target is None:
+            return _Routine(label, step, "primitive")  # nothing to do in the world: effects are symbolic
+        goal = NavigationGoal(target.position[0], target.position[1], self.config.approach_distance,
+                              face=target.position)
+        kind = "navigate"
+        primitive = _PRIMITIVES.get(_base_name(name))
+        if primitive is not None:
+            routine = _Routine(label, step, "primitive", goal=goal, target_id=target.id)
+            routine.queue.append(Action(primitive, target.position, target.id))
+            return routine
+        return _Routine(label, step, kind, goal=goal, target_id=target.id)
+
+    def _routine_action(self, routine: _Routine, belief: Belief, observation: Observation) -> Action | None:
+        pose = observation.pose
+        if routine.kind == "stop":
+            return Action(ActionKind.STOP)
+        if routine.kind == "look_around":
+            return routine.queue.popleft() if routine.queue else None
+        if routine.target_id is not None:
+            try:  # follow the latest estimate of the object
+                obj = belief.object(routine.target_id)
+                if routine.goal is not None:
+                    routine.goal = replace(routine.goal, x=obj.position[0], y=obj.position[1], face=obj.position)
+                if routine.queue and routine.queue[0].kind in _PRIMITIVES.values():
+                    first = routine.queue[0]
+                    routine.queue[0] = Action(first.kind, obj.position, obj.id)
+            except KeyError:
+                return None
+        if routine.goal is not None and not routine.faced:
+            step = self.navigator.decide(self.grid, pose, routine.goal)
+            if step.action is not None:
+                return step.action
+            if not step.reached:
+                self._give_up(routine, step.reason or "no path")
+                return None
+            routine.faced = True  # the navigator turns to face goal.face before it reports reached
+            if routine.goal.look_around:
+                routine.queue.extendleft(look_around_actions(observation.intrinsics))
+        if routine.queue:
+            return routine.queue.popleft()
+        return None
+
+
+_PRIMITIVES: dict[str, ActionKind] = {
+    "pickup": ActionKind.PICK_UP,
+    "put": ActionKind.PUT,
+    "put_on": ActionKind.PUT,
+    "put_into": ActionKind.PUT,
+    "open": ActionKind.OPEN,
+    "close": ActionKind.CLOSE,
+}
+
+
+def _base_name(name: str) -> str:
+    return name.lower().replace("-", "_")
+
+
+def _stable_hash(text: str) -> int:
+    import zlib
+
+    return zlib.crc32(text.encode())
+

@@ -1,0 +1,90 @@
+"""Small 3-D helpers on belief objects: their estimated boxes and point-to-box distances."""
+
+from __future__ import annotations
+
+import math
+
+from ogamus.core.types import Box, Intrinsics, ObjectBelief, Pose, Vec3
+
+Bounds = tuple[Vec3, Vec3]
+
+
+def bounds_of(obj: ObjectBelief) -> Bounds:
+    """The object's estimated box; ``position`` +- ``size``/2 for objects without one (older records)."""
+    if obj.bounds is not None:
+        return obj.bounds
+    return centred_bounds(obj.position, obj.size)
+
+
+def centred_bounds(position: Vec3, size: Vec3) -> Bounds:
+    half = [s / 2.0 for s in size]
+    return ((position[0] - half[0], position[1] - half[1], position[2] - half[2]),
+            (position[0] + half[0], position[1] + half[1], position[2] + half[2]))
+
+
+def size_of(bounds: Bounds) -> Vec3:
+    lo, hi = bounds
+    return (hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2])
+
+
+def distance_to_bounds(point: Vec3, bounds: Bounds) -> float:
+    """Euclidean distance from ``point`` to the box (0 inside it)."""
+    lo, hi = bounds
+    return math.sqrt(sum(max(lo[k] - point[k], 0.0, point[k] - hi[k]) ** 2 for k in range(3)))
+
+
+def inside_bounds(point: Vec3, bounds: Bounds, margin: float = 0.0, vertical_margin: float | None = None) -> bool:
+    """Whether ``point`` is in the box grown by ``margin`` (``vertical_margin`` along z, if given)."""
+    lo, hi = bounds
+    dz = margin if vertical_margin is None else vertical_margin
+    return (lo[0] - margin <= point[0] <= hi[0] + margin and lo[1] - margin <= point[1] <= hi[1] + margin
+            and lo[2] - dz <= point[2] <= hi[2] + dz)
+
+
+def grow(bounds: Bounds, margin: float) -> Bounds:
+    lo, hi = bounds
+    return ((lo[0] - margin, lo[1] - margin, lo[2] - margin), (hi[0] + margin, hi[1] + margin, hi[2] + margin))
+
+
+def translate(bounds: Bounds, offset: Vec3) -> Bounds:
+    lo, hi = bounds
+    dx, dy, dz = offset
+    return ((lo[0] + dx, lo[1] + dy, lo[2] + dz), (hi[0] + dx, hi[1] + dy, hi[2] + dz))
+
+
+def project(point: Vec3, pose: Pose, intrinsics: Intrinsics) -> tuple[float, float, float] | None:
+    """Image coordinates ``(u, v)`` (pixel ``u`` spans ``[u, u+1)``) and depth of a map point; None behind."""
+    rotation = pose.rotation()  # columns: camera right, down, forward in the map frame
+    d = (point[0] - pose.x, point[1] - pose.y, point[2] - pose.z)
+    x, y, z = (sum(rotation[k][axis] * d[k] for k in range(3)) for axis in range(3))
+    if z <= 1e-6:
+        return None
+    return (intrinsics.fx * x / z + intrinsics.cx, intrinsics.fy * y / z + intrinsics.cy, z)
+
+
+def projected_box(bounds: Bounds, pose: Pose, intrinsics: Intrinsics) -> tuple[float, float, float, float] | None:
+    """The image rectangle covering the projections of the box's corners that lie in front of the camera."""
+    lo, hi = bounds
+    us: list[float] = []
+    vs: list[float] = []
+    for x in (lo[0], hi[0]):
+        for y in (lo[1], hi[1]):
+            for z in (lo[2], hi[2]):
+                seen = project((x, y, z), pose, intrinsics)
+                if seen is not None and seen[2] > 0.05:
+                    us.append(seen[0])
+                    vs.append(seen[1])
+    if not us:
+        return None
+    return (min(us), min(vs), max(us), max(vs))
+
+
+def coverage(box: Box, region: tuple[float, float, float, float] | None) -> float:
+    """Share of ``box``'s area inside ``region`` (0 when there is no region)."""
+    if region is None:
+        return 0.0
+    x0, y0, x1, y1 = box
+    ix = max(0.0, min(x1, region[2]) - max(x0, region[0]))
+    iy = max(0.0, min(y1, region[3]) - max(y0, region[1]))
+    area = (x1 - x0) * (y1 - y0)
+    return ix * iy / area if area > 0 else 0.0

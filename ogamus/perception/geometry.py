@@ -1,0 +1,179 @@
+"""Where a detection is in the map frame: back-projection of its box through the depth image.
+
+Position follows the paper: the mean back-projected point of the *central part* of the box
+(``central_fraction`` of its width and height, 0.5 by default), skipping invalid depth (0). Only the box
+and the depth image are used, never the ground-truth mask, so ground-truth and learned detectors are
+treated alike. The extent is a robust estimate from the whole box: pixels whose depth lies within a
+band around the median depth of the central part (to drop the background seen around the object),
+then per-axis percentiles of their map-frame points.
+
+Pixel ``(u, v)`` covers ``[u, u+1) x [v, v+1)``; its ray passes through the pixel centre ``(u + 0.5,
+v + 0.5)``, which is where a rasteriser samples depth. Depth is planar (camera ``z``), so a pixel's
+camera-frame point is ``depth * ((u + 0.5 - cx) / fx, (v + 0.5 - cy) / fy, 1)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ogamus.core.errors import ConfigError
+from ogamus.core.types import Box, Detection, Intrinsics, Observation, Pose, Vec3
+
+Points = NDArray[np.float64]  # N x 3
+
+
+@dataclass(frozen=True)
+class GeometryConfig:
+    central_fraction: float = 0.5  # share of the box width and height whose points give the position
+    extent_percentiles: tuple[float, float] = (5.0, 95.0)  # robust min / max of the object's points
+    extent_band: float = 0.30  # metres: pixels this close in depth to the median belong to the object...
+    extent_band_relative: float = 0.25  # ...or within this fraction of the median depth, whichever is wider
+    extent_gap: float = 0.10  # metres: a jump in depth wider than this (or than the relative one) ends the object
+    extent_gap_relative: float = 0.05
+    floor_clearance: float = 0.03  # metres: points this low are floor (z = 0 in the map frame), not object
+    max_depth: float = 100.0  # metres; depth beyond this is treated as invalid, like 0
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.central_fraction <= 1.0:
+            raise ConfigError(f"central_fraction must be in (0, 1], got {self.central_fraction}")
+        lo, hi = self.extent_percentiles
+        if not 0.0 <= lo < hi <= 100.0:
+            raise ConfigError(f"extent_percentiles must satisfy 0 <= lo < hi <= 100, got {self.extent_percentiles}")
+        if min(self.extent_band, self.extent_band_relative, self.extent_gap, self.extent_gap_relative) < 0.0:
+            raise ConfigError(
+                f"extent bands and gaps must be >= 0, got {self.extent_band}, {self.extent_band_relative}, "
+                f"{self.extent_gap}, {self.extent_gap_relative}"
+            )
+        if not self.max_depth > 0.0:
+            raise ConfigError(f"max_depth must be > 0, got {self.max_depth}")
+
+
+@dataclass(frozen=True)
+class Localization:
+    """A detection placed in the map frame."""
+
+    position: Vec3  # mean point of the central part of the box
+    bounds: tuple[Vec3, Vec3]  # robust axis-aligned extent (min corner, max corner); contains position
+    points: int  # valid depth pixels behind the position
+
+    @property
+    def size(self) -> Vec3:
+        lo, hi = self.bounds
+        return (hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2])
+
+
+def central_box(box: Box, fraction: float) -> Box:
+    """The middle ``fraction`` of ``box`` in each direction, at least one pixel, centred (rounding down)."""
+    x0, y0, x1, y1 = box
+
+    def middle(a: int, b: int) -> tuple[int, int]:
+        extent = b - a
+        keep = max(1, round(extent * fraction))
+        start = a + (extent - keep) // 2
+        return start, start + keep
+
+    cx0, cx1 = middle(x0, x1)
+    cy0, cy1 = middle(y0, y1)
+    return (cx0, cy0, cx1, cy1)
+
+
+def clip_box(box: Box, intrinsics: Intrinsics) -> Box:
+    x0, y0, x1, y1 = box
+    return (max(0, x0), max(0, y0), min(intrinsics.width, x1), min(intrinsics.height, y1))
+
+
+def pixel_rays(intrinsics: Intrinsics, us: NDArray[np.int_], vs: NDArray[np.int_]) -> Points:
+    """Camera-frame rays with ``z = 1`` through the centres of pixels ``(us, vs)``."""
+    x = (us.astype(np.float64) + 0.5 - intrinsics.cx) / intrinsics.fx
+    y = (vs.astype(np.float64) + 0.5 - intrinsics.cy) / intrinsics.fy
+    return np.stack([x, y, np.ones_like(x)], axis=-1)
+
+
+def back_project_box(
+    depth: NDArray[np.float32], intrinsics: Intrinsics, box: Box, max_depth: float = 100.0
+) -> tuple[Points, NDArray[np.float64]]:
+    """Camera-frame points of the valid-depth pixels inside ``box``, and their depths."""
+    x0, y0, x1, y1 = clip_box(box, intrinsics)
+    if x1 <= x0 or y1 <= y0:
+        return np.zeros((0, 3)), np.zeros(0)
+    patch = depth[y0:y1, x0:x1].astype(np.float64)
+    valid = np.isfinite(patch) & (patch > 0.0) & (patch <= max_depth)
+    vs, us = np.nonzero(valid)
+    d = patch[vs, us]
+    rays = pixel_rays(intrinsics, us + x0, vs + y0)
+    return rays * d[:, None], d
+
+
+def camera_to_map(points: Points, pose: Pose) -> Points:
+    """Camera-frame points (N x 3) into the pose's parent frame (the map frame for ``Observation.pose``)."""
+    transform = pose.camera_to_parent()
+    return points @ transform[:3, :3].T + transform[:3, 3]
+
+
+def localize(
+    depth: NDArray[np.float32], intrinsics: Intrinsics, pose: Pose, box: Box,
+    config: GeometryConfig | None = None,
+) -> Localization | None:
+    """Map-frame position and extent of whatever ``box`` shows; None when its centre has no valid depth."""
+    cfg = config or GeometryConfig()
+    centre = central_box(clip_box(box, intrinsics), cfg.central_fraction)
+    central_cam, central_depth = back_project_box(depth, intrinsics, centre, cfg.max_depth)
+    if len(central_depth) == 0:
+        return None
+    position = camera_to_map(central_cam, pose).mean(axis=0)
+
+    box_cam, box_depth = back_project_box(depth, intrinsics, box, cfg.max_depth)
+    box_points = camera_to_map(box_cam, pose)
+    object_points = box_points[_object_pixels(box_depth, box_points[:, 2], float(np.median(central_depth)), cfg)]
+    lo = np.percentile(object_points, cfg.extent_percentiles[0], axis=0)
+    hi = np.percentile(object_points, cfg.extent_percentiles[1], axis=0)
+    lo, hi = np.minimum(lo, position), np.maximum(hi, position)
+    return Localization(_vec(position), (_vec(lo), _vec(hi)), len(central_depth))
+
+
+def _object_pixels(
+    depth: NDArray[np.float64], height: NDArray[np.float64], reference: float, cfg: GeometryConfig
+) -> NDArray[np.bool_]:
+    """Which box pixels belong to the object whose central depth is ``reference``.
+
+    Kept: depth within the band around ``reference``; above the floor (``floor_clearance``) unless
+    that leaves nothing; and depth-connected to ``reference`` (no gap wider than the allowed one
+    between consecutive sorted depths), which cuts off a wall or furniture standing behind.
+    """
+    band = max(cfg.extent_band, cfg.extent_band_relative * reference)
+    keep = np.abs(depth - reference) <= band
+    off_floor = keep & (height > cfg.floor_clearance)
+    if off_floor.any():
+        keep = off_floor
+    if not keep.any():  # only with a zero band: fall back to the pixel nearest the reference depth
+        keep = np.zeros_like(keep)
+        keep[int(np.argmin(np.abs(depth - reference)))] = True
+        return keep
+    indices = np.flatnonzero(keep)
+    order = indices[np.argsort(depth[indices], kind="stable")]
+    values = depth[order]
+    gap = max(cfg.extent_gap, cfg.extent_gap_relative * reference)
+    breaks = np.flatnonzero(np.diff(values) > gap)  # run k spans [starts[k], ends[k])
+    starts = np.concatenate([[0], breaks + 1])
+    ends = np.concatenate([breaks + 1, [len(values)]])
+    nearest = int(np.argmin(np.abs(values - reference)))
+    run = int(np.searchsorted(ends, nearest, side="right"))
+    connected = np.zeros_like(keep)
+    connected[order[starts[run]:ends[run]]] = True
+    return connected
+
+
+def localize_detections(
+    observation: Observation, detections: Sequence[Detection], config: GeometryConfig | None = None
+) -> tuple[Localization | None, ...]:
+    return tuple(
+        localize(observation.depth, observation.intrinsics, observation.pose, d.bbox, config) for d in detections
+    )
+
+
+def _vec(a: NDArray[np.float64]) -> Vec3:
+    return (float(a[0]), float(a[1]), float(a[2]))

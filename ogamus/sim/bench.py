@@ -1,0 +1,62 @@
+"""``ogamus bench sim``: time of ``HouseholdEnv.step`` (rendering and ground truth included) per layout."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+from typing import Any
+
+import numpy as np
+
+
+def bench_sim(args: argparse.Namespace) -> dict[str, Any]:
+    from ogamus.core.types import Action, ActionKind, SceneSpec
+    from ogamus.sim.env import HouseholdEnv
+    from ogamus.sim.scene import LAYOUTS
+
+    steps = int(getattr(args, "steps", None) or 200)
+    layouts = list(getattr(args, "layout", None) or LAYOUTS)
+    seed = int(getattr(args, "seed", 0) or 0)
+    rng = np.random.default_rng(seed)
+    results: dict[str, Any] = {}
+    with HouseholdEnv() as env:
+        config = env.config
+        for layout in layouts:
+            started = time.perf_counter()
+            env.reset_scene(SceneSpec(layout, seed))
+            reset_ms = (time.perf_counter() - started) * 1000.0
+            times: list[float] = []
+            failed = 0
+            action = Action(ActionKind.MOVE_AHEAD)
+            for _ in range(steps):
+                started = time.perf_counter()
+                _, result = env.step(action)
+                times.append((time.perf_counter() - started) * 1000.0)
+                failed += not result.success
+                # a walk: mostly forward, turning where blocked, sometimes turning anyway
+                if not result.success or rng.random() < 0.25:
+                    action = Action(ActionKind.ROTATE_LEFT if rng.random() < 0.5 else ActionKind.ROTATE_RIGHT)
+                else:
+                    action = Action(ActionKind.MOVE_AHEAD)
+            scene = env.scene
+            results[layout] = {
+                "median_ms": round(float(np.median(times)), 2),
+                "p90_ms": round(float(np.percentile(times, 90)), 2),
+                "mean_ms": round(float(np.mean(times)), 2),
+                "objects": len(scene.objects),
+                "bodies": len(scene.objects) + len(scene.walls) + 2 * len(scene.rooms) + 2 * len(scene.doorways),
+                "rooms": len(scene.rooms),
+                "reset_ms": round(reset_ms, 1),
+                "failed_steps": failed,
+            }
+    return {
+        "layouts": results,
+        "steps_per_layout": steps,
+        "seed": seed,
+        "frame": f"{config.width}x{config.height} RGB + depth + segmentation, ground truth on, TinyRenderer",
+        "actions": "random walk of MoveAhead / RotateLeft / RotateRight",
+        "cpus": os.cpu_count(),
+        "machine": platform.processor() or platform.machine(),
+    }

@@ -1,0 +1,308 @@
+"""``EpisodeWriter``: one episode into one MCAP file, crash-safe step by step.
+
+Every step is encoded completely first (so a bad value raises before anything of the step is written),
+then its messages are added and ``mcap.writer.Writer.flush()`` closes the chunk and flushes the file
+(no fsync). ``chunk_size`` is far above one step, so a chunk never closes in the middle of a step:
+each step is one ZSTD chunk, and a run killed at any moment leaves every flushed step readable.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from functools import cache
+from pathlib import Path
+from types import TracebackType
+from typing import IO, Any
+
+from mcap.writer import CompressionType, Writer
+
+from ogamus.core import EpisodeInfo, EpisodeResult, Intrinsics, RecordingError, StepRecord
+from recorder import codec
+from recorder import topics as T
+from recorder.jsonschemas import schema_bytes
+
+DEFAULT_CHUNK_SIZE = 64 * 1024 * 1024  # far above any step: chunks close only at the per-step flush
+DEFAULT_JPEG_QUALITY = 85
+MAX_SEQUENCE = 2**32 - 1  # MCAP message sequence numbers (= step index) are uint32
+
+
+@cache
+def _protobuf_schema(name: str) -> bytes:
+    from mcap_protobuf.schema import build_file_descriptor_set
+
+    data: bytes = build_file_descriptor_set(codec.PROTOBUF_TYPES[name]).SerializeToString()
+    return data
+
+
+def topic_schema(topic: str) -> tuple[str, str, bytes, str]:
+    """(schema name, schema encoding, schema data, message encoding) of one of our topics."""
+    name = T.TOPIC_SCHEMAS[topic]
+    if name in T.JSON_SCHEMA_FILES:
+        return name, T.SCHEMA_ENCODING_JSON, schema_bytes(name), T.ENCODING_JSON
+    return name, T.ENCODING_PROTOBUF, _protobuf_schema(name), T.ENCODING_PROTOBUF
+
+
+class McapSink:
+    """Our wrapper over ``mcap.writer.Writer``: channels by topic, a chunk per ``end_step``.
+
+    Only the Writer's public API is used. The caller owns ``stream`` (``finish`` leaves it open).
+    """
+
+    def __init__(self, stream: IO[bytes], chunk_size: int = DEFAULT_CHUNK_SIZE) -> None:
+        self._writer = Writer(stream, chunk_size=chunk_size, compression=CompressionType.ZSTD)
+        self._schemas: dict[tuple[str, str, bytes], int] = {}
+        self._channels: dict[str, int] = {}
+
+    def start(self) -> None:
+        self._writer.start(profile=T.PROFILE, library=T.LIBRARY)
+
+    def channel(self, topic: str, schema_name: str, schema_encoding: str, schema_data: bytes,
+                message_encoding: str, metadata: Mapping[str, str] | None = None) -> int:
+        existing = self._channels.get(topic)
+        if existing is not None:
+            return existing
+        key = (schema_name, schema_encoding, schema_data)
+        schema_id = self._schemas.get(key)
+        if schema_id is None:
+            schema_id = self._writer.register_schema(schema_name, schema_encoding, schema_data)
+            self._schemas[key] = schema_id
+        channel_id: int = self._writer.register_channel(topic, message_encoding, schema_id, dict(metadata or {}))
+        self._channels[topic] = channel_id
+        return channel_id
+
+    def add(self, channel_id: int, log_time: int, data: bytes, sequence: int) -> None:
+        self._writer.add_message(channel_id, log_time, data, log_time, sequence)
+
+    def metadata(self, name: str, data: Mapping[str, str]) -> None:
+        self._writer.add_metadata(name, dict(data))
+
+    def end_step(self) -> None:
+        """Close the open chunk and flush it to the file: everything so far survives a kill."""
+        self._writer.flush()  # type: ignore[no-untyped-call]
+
+    def finish(self) -> None:
+        self._writer.finish()  # type: ignore[no-untyped-call]
+
+
+def _plugin(config: Mapping[str, Any], kind: str) -> tuple[str, Any]:
+    """Name and settings of a plug-in in an agent config, whichever of the usual shapes it has:
+    ``{"detector": "gt", "detector_args": {...}}`` or ``{"detector": {"name": "gt", "config": {...}}}``."""
+    value = config.get(kind)
+    if isinstance(value, str):
+        return value, config.get(f"{kind}_args", config.get(f"{kind}_config", {}))
+    if isinstance(value, Mapping):
+        name = value.get("name", value.get("type", ""))
+        settings = value.get("config", value.get("args", {k: v for k, v in value.items() if k not in ("name", "type")}))
+        return str(name), settings
+    return "", {}
+
+
+def episode_metadata(info: EpisodeInfo) -> list[tuple[str, dict[str, str]]]:
+    """The metadata records written when an episode starts, in order."""
+    spec = info.spec
+    config = codec.to_jsonable(info.config, "EpisodeInfo.config")
+    records: list[tuple[str, dict[str, str]]] = [
+        (T.METADATA_FORMAT, {"version": T.FORMAT_VERSION, "library": T.LIBRARY}),
+        (T.METADATA_EPISODE, {
+            "episode": spec.episode, "task": spec.task, "goal": spec.goal, "domain": spec.domain,
+            "layout": spec.scene.layout, "seed": str(spec.scene.seed),
+            "spec": codec.dump_json(spec.to_dict(), "the episode spec", sort_keys=True),
+            "simulator": info.simulator, "code_version": info.code_version,
+        }),
+        (T.METADATA_DOMAIN, {"name": spec.domain, "text": info.domain_text}),
+    ]
+    plugins: dict[str, str] = {}
+    for kind in ("detector", "predictor", "explorer", "planner"):
+        name, settings = _plugin(config, kind)
+        plugins[kind] = name
+        plugins[f"{kind}_config"] = codec.dump_json({"config": settings}, f"the {kind} config", sort_keys=True)
+    plugins["json"] = codec.dump_json(config, "the agent config", sort_keys=True)
+    records.append((T.METADATA_CONFIG, plugins))
+    return records
+
+
+def result_metadata(result: EpisodeResult, status: str) -> dict[str, str]:
+    return {"status": status, "success": str(result.success).lower(), "steps": str(result.steps),
+            "reason": result.reason,
+            "json": codec.dump_json(result.to_dict(), "the episode result", sort_keys=True, allow_nan=True)}
+
+
+def steps_metadata(index: list[tuple[int, int]]) -> dict[str, str]:
+    return {"count": str(len(index)), "json": codec.dump_json({"steps": index}, "the step index")}
+
+
+class StepEncoder:
+    """Turns one ``StepRecord`` into ``(topic, bytes)`` pairs in ``STEP_TOPIC_ORDER``."""
+
+    def __init__(self, jpeg_quality: int = DEFAULT_JPEG_QUALITY, record_ground_truth: bool = True) -> None:
+        self.jpeg_quality = jpeg_quality
+        self.record_ground_truth = record_ground_truth
+        self.calibration: Intrinsics | None = None  # last written, updated by the caller once written
+
+    def encode(self, record: StepRecord) -> list[tuple[str, bytes]]:
+        ns = codec.time_ns(record.time)
+        obs = record.observation
+        k = obs.intrinsics
+        for what, shape in (("rgb", obs.rgb.shape[:2]), ("depth", obs.depth.shape[:2])):
+            if tuple(shape) != (k.height, k.width):
+                raise RecordingError(f"step {record.step}: observation.{what} is {shape[0]}x{shape[1]} (HxW) but the "
+                                     f"intrinsics describe {k.height}x{k.width}")
+        step = record.step
+        out: list[tuple[str, bytes]] = []
+        if k != self.calibration:
+            out.append((T.TOPIC_CALIBRATION, codec.encode_calibration(k, ns)))
+        out.append((T.TOPIC_TF, codec.encode_tf(obs.pose, ns)))
+        out.append((T.TOPIC_POSE, codec.encode_pose(obs.pose, ns)))
+        out.append(_json(T.TOPIC_STATE, codec.state_payload(record)))
+        out.append((T.TOPIC_RGB, codec.encode_jpeg(obs.rgb, self.jpeg_quality, ns)))
+        out.append((T.TOPIC_DEPTH, codec.encode_depth(obs.depth, ns)))
+        out.append(_json(T.TOPIC_DETECTIONS, {"step": step, "detections": [d.to_dict() for d in record.detections]}))
+        out.append((T.TOPIC_ANNOTATIONS, codec.encode_annotations(record.detections, ns)))
+        out.append(_json(T.TOPIC_BELIEF, {"step": step, "belief": record.belief.to_dict()}))
+        if record.grid is not None:
+            out.append((T.TOPIC_GRID, codec.encode_grid(record.grid, ns)))
+        if record.plan is not None:
+            out.append(_json(T.TOPIC_PLAN, {"step": step, "plan": record.plan.to_dict()}))
+        truth = obs.ground_truth
+        if truth is not None and self.record_ground_truth:
+            out.append(_json(T.TOPIC_GT_OBJECTS, {"step": step, "objects": [o.to_dict() for o in truth.objects]}))
+            out.append(_json(T.TOPIC_GT_ATOMS, {"step": step, "atoms": sorted(str(a) for a in truth.atoms)}))
+            out.append((T.TOPIC_GT_MASK, codec.encode_mask(truth.instance_mask, ns)))
+        out.append(_json(T.TOPIC_ACTION, codec.action_payload(record)))
+        return out
+
+
+def _json(topic: str, payload: Mapping[str, Any]) -> tuple[str, bytes]:
+    return topic, codec.dump_json(payload, f"step {payload['step']} {topic}").encode()
+
+
+class EpisodeWriter:
+    """Writes one episode to ``path``; a context manager.
+
+    ``open()`` (or entering the ``with``) creates the file and writes the episode metadata;
+    ``write_step`` adds and flushes one step; ``finish(result)`` writes the result, the step index,
+    the summary and the footer; ``abort(reason)`` does the same with an aborted result. Leaving the
+    ``with`` on an exception aborts, leaving it normally without ``finish`` closes the file with no
+    result (status ``incomplete``).
+    """
+
+    def __init__(self, path: str | os.PathLike[str], info: EpisodeInfo, *,
+                 jpeg_quality: int = DEFAULT_JPEG_QUALITY, record_ground_truth: bool = True,
+                 chunk_size: int = DEFAULT_CHUNK_SIZE) -> None:
+        if not isinstance(jpeg_quality, int) or not 1 <= jpeg_quality <= 100:
+            raise ValueError(f"jpeg_quality must be an integer in [1, 100], got {jpeg_quality!r}")
+        if chunk_size < 1024:
+            raise ValueError(f"chunk_size must be at least 1024 bytes (one step per chunk), got {chunk_size}")
+        self.path = Path(path)
+        self.info = info
+        self.chunk_size = chunk_size
+        self._encoder = StepEncoder(jpeg_quality, record_ground_truth)
+        self._file: IO[bytes] | None = None
+        self._sink: McapSink | None = None
+        self._index: list[tuple[int, int]] = []  # (step, log_time) of every step written
+        self._last_time = 0
+        self.status = "new"  # new -> running -> finished | aborted | incomplete
+
+    # ------------------------------------------------------------------ lifecycle
+    def open(self) -> EpisodeWriter:
+        if self.status != "new":
+            raise RecordingError(f"{self.path}: EpisodeWriter.open() called twice (status {self.status})")
+        metadata = episode_metadata(self.info)  # validates the config before the file exists
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = open(self.path, "wb")  # noqa: SIM115 - held until finish/abort
+        try:
+            self._sink = McapSink(self._file, self.chunk_size)
+            self._sink.start()
+            for name, data in metadata:
+                self._sink.metadata(name, data)
+            self._sink.end_step()
+        except BaseException:
+            self._file.close()
+            raise
+        self.status = T.STATUS_RUNNING
+        return self
+
+    def __enter__(self) -> EpisodeWriter:
+        return self.open() if self.status == "new" else self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        if self.status != T.STATUS_RUNNING:
+            return
+        if exc is not None:
+            self.abort(describe_exception(exc))
+        else:
+            self.close()
+
+    @property
+    def steps_written(self) -> int:
+        return len(self._index)
+
+    @property
+    def is_open(self) -> bool:
+        return self.status == T.STATUS_RUNNING
+
+    # ------------------------------------------------------------------ writing
+    def write_step(self, record: StepRecord) -> None:
+        sink = self._require_open("write_step")
+        if not isinstance(record.step, int) or not 0 <= record.step <= MAX_SEQUENCE:
+            raise RecordingError(f"step index must be an integer in [0, 2^32), got {record.step!r}")
+        if self._index and record.step <= self._index[-1][0]:
+            raise RecordingError(f"step indices must increase: got step {record.step} after {self._index[-1][0]}")
+        ns = codec.time_ns(record.time)
+        if ns < self._last_time:
+            raise RecordingError(f"simulation time must not go back: step {record.step} at {record.time} s comes "
+                                 f"after {self._last_time / 1e9} s")
+        messages = self._encoder.encode(record)  # everything that can fail on bad data fails here
+        for topic, data in messages:
+            sink.add(sink.channel(topic, *topic_schema(topic)), ns, data, record.step)
+        sink.end_step()
+        self._encoder.calibration = record.observation.intrinsics
+        self._index.append((record.step, ns))
+        self._last_time = ns
+
+    def finish(self, result: EpisodeResult | None = None) -> None:
+        """Write ``result`` (if any), the step index, summary and footer, and close the file."""
+        self._require_open("finish")
+        self._close(None if result is None else result_metadata(result, T.STATUS_FINISHED),
+                    T.STATUS_FINISHED if result is not None else T.STATUS_INCOMPLETE)
+
+    def abort(self, reason: str) -> EpisodeResult:
+        """Finish the file properly with an aborted result; returns that result."""
+        self._require_open("abort")
+        spec = self.info.spec
+        result = EpisodeResult(episode=spec.episode, task=spec.task, success=False, steps=self.steps_written,
+                               reason=f"aborted: {reason}")
+        self._close(result_metadata(result, T.STATUS_ABORTED), T.STATUS_ABORTED)
+        return result
+
+    def close(self) -> None:
+        """Finish the file without a result, if it is still open."""
+        if self.status == T.STATUS_RUNNING:
+            self._close(None, T.STATUS_INCOMPLETE)
+
+    def _close(self, result: dict[str, str] | None, status: str) -> None:
+        sink, stream = self._sink, self._file
+        if sink is None or stream is None:  # pragma: no cover - guarded by _require_open
+            raise RecordingError(f"{self.path}: not open")
+        self.status = status
+        try:
+            if result is not None:
+                sink.metadata(T.METADATA_RESULT, result)
+            sink.metadata(T.METADATA_STEPS, steps_metadata(self._index))
+            sink.finish()
+        finally:
+            stream.close()
+            self._sink = self._file = None
+
+    def _require_open(self, what: str) -> McapSink:
+        if self.status != T.STATUS_RUNNING or self._sink is None:
+            hint = "call open() or use 'with EpisodeWriter(...)'" if self.status == "new" else "it is closed"
+            raise RecordingError(f"{self.path}: {what} needs an open writer (status {self.status}); {hint}")
+        return self._sink
+
+
+def describe_exception(exc: BaseException) -> str:
+    text = str(exc)
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__

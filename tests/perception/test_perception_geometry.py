@@ -1,0 +1,99 @@
+import math
+
+import numpy as np
+import pytest
+
+from ogamus.core import ConfigError, Intrinsics, Pose
+from ogamus.perception.geometry import GeometryConfig, back_project_box, camera_to_map, central_box, localize
+from ogamus.perception.testing import SyntheticObject, render
+
+
+def test_central_box_keeps_the_middle_fraction() -> None:
+    assert central_box((10, 20, 30, 60), 0.5) == (15, 30, 25, 50)
+    assert central_box((0, 0, 3, 3), 0.5) == (0, 0, 2, 2)  # 1.5 px rounds to 2, the odd pixel left over goes last
+    assert central_box((4, 4, 5, 5), 0.1) == (4, 4, 5, 5)  # never empty
+
+
+def test_a_fronto_parallel_plane_back_projects_to_its_depth() -> None:
+    k = Intrinsics.from_fov(64, 48, 60.0)
+    depth = np.full((48, 64), 2.0, np.float32)
+    points, d = back_project_box(depth, k, (0, 0, 64, 48))
+    assert points.shape == (64 * 48, 3)
+    np.testing.assert_allclose(points[:, 2], 2.0)
+    np.testing.assert_allclose(points.mean(axis=0), [0.0, 0.0, 2.0], atol=1e-9)  # pixel centres are symmetric
+    assert d.min() == d.max() == pytest.approx(2.0)
+
+
+@pytest.mark.parametrize("yaw,horizon", [(0.0, 0.0), (90.0, 30.0), (-135.0, -20.0), (37.0, 60.0)])
+def test_a_box_at_known_depth_lands_on_the_right_map_point(yaw: float, horizon: float) -> None:
+    pose = Pose(1.0, -2.0, 1.5, yaw, horizon)
+    k = Intrinsics.from_fov(120, 120, 90.0)
+    distance = 2.5
+    forward = pose.forward()
+    centre = np.array(pose.position) + distance * forward
+    # a cube whose near face is perpendicular to the view only for axis-aligned views; take a thin
+    # camera-facing patch instead: a plane of valid depth inside a box, background invalid (0)
+    depth = np.zeros((120, 120), np.float32)
+    depth[40:80, 40:80] = distance
+    loc = localize(depth, k, pose, (40, 40, 80, 80))
+    assert loc is not None
+    np.testing.assert_allclose(loc.position, centre, atol=1e-6)
+    assert loc.points == 20 * 20
+    lo, hi = loc.bounds
+    assert all(lo[i] <= loc.position[i] <= hi[i] for i in range(3))
+
+
+def test_camera_to_map_matches_the_pose_transform() -> None:
+    pose = Pose(0.5, 0.25, 1.2, 120.0, 15.0)
+    pts = np.array([[0.1, -0.2, 1.0], [0.0, 0.0, 3.0]])
+    transform = pose.camera_to_parent()
+    expected = (transform @ np.c_[pts, np.ones(2)].T).T[:, :3]
+    np.testing.assert_allclose(camera_to_map(pts, pose), expected)
+
+
+def test_invalid_depth_is_ignored_and_an_all_invalid_centre_gives_none() -> None:
+    k = Intrinsics.from_fov(40, 40, 90.0)
+    pose = Pose(0.0, 0.0, 1.5, 0.0, 0.0)
+    depth = np.full((40, 40), 3.0, np.float32)
+    depth[::2, ::2] = 0.0  # holes everywhere
+    loc = localize(depth, k, pose, (10, 10, 30, 30))
+    assert loc is not None and loc.position[0] == pytest.approx(3.0)
+    depth[15:25, 15:25] = 0.0
+    assert localize(depth, k, pose, (10, 10, 30, 30)) is None
+
+
+def test_position_uses_the_central_part_and_extent_ignores_far_background() -> None:
+    """A box seen head-on: its box in the image also covers the wall 2 m behind it."""
+    pose = Pose(0.0, 0.0, 1.0, 0.0, 0.0)
+    k = Intrinsics.from_fov(96, 96, 90.0)
+    cube = SyntheticObject("box_a", "box", (2.0, -0.3, 0.7), (2.6, 0.3, 1.3))
+    depth, mask = render([cube], pose, k, room=((-5.0, -5.0, 0.0), (4.6, 5.0, 3.0)))
+    ys, xs = np.nonzero(mask == 0)
+    loose = (int(xs.min()) - 4, int(ys.min()) - 4, int(xs.max()) + 5, int(ys.max()) + 5)  # box with background
+    loc = localize(depth, k, pose, loose)
+    assert loc is not None
+    assert loc.position == pytest.approx((2.0, 0.0, 1.0), abs=0.03)  # the visible face, within a pixel
+    lo, hi = loc.bounds
+    assert hi[0] < 2.5  # the wall at x = 4.6 is not part of the object
+    assert lo[1] == pytest.approx(-0.3, abs=0.05) and hi[1] == pytest.approx(0.3, abs=0.05)
+    narrow = localize(depth, k, pose, loose, GeometryConfig(central_fraction=1.0))
+    assert narrow is not None and narrow.position[0] > 2.2  # the whole box mixes in the wall
+
+
+def test_a_pitched_camera_sees_the_floor_at_height_zero() -> None:
+    pose = Pose(0.0, 0.0, 1.5, 45.0, 60.0)
+    k = Intrinsics.from_fov(64, 64, 60.0)
+    depth, _ = render([], pose, k, room=((-10.0, -10.0, 0.0), (10.0, 10.0, 3.0)))
+    loc = localize(depth, k, pose, (0, 0, 64, 64), GeometryConfig(central_fraction=0.2))
+    assert loc is not None
+    assert loc.position[2] == pytest.approx(0.0, abs=2e-3)
+    ahead = 1.5 / math.tan(math.radians(60.0))
+    assert loc.position[0] == pytest.approx(ahead * math.cos(math.radians(45.0)), abs=0.03)
+    assert loc.position[1] == pytest.approx(ahead * math.sin(math.radians(45.0)), abs=0.03)
+
+
+def test_geometry_config_is_checked() -> None:
+    with pytest.raises(ConfigError, match="central_fraction"):
+        GeometryConfig(central_fraction=0.0)
+    with pytest.raises(ConfigError, match="percentiles"):
+        GeometryConfig(extent_percentiles=(90.0, 10.0))

@@ -1,0 +1,76 @@
+"""Many recordings at once: a directory, a process pool, a summary over the episodes."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from ogamus.cli import main
+from recorder.reader import EpisodeReader
+from replay.errors import MissingSensorsError, ReplayError
+from replay.runner import SUMMARY_NAME, ReplayOptions, replay_directory, summary, summary_table
+from replay.testing import record_live
+
+
+@pytest.fixture(scope="module")
+def episodes(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    directory = tmp_path_factory.mktemp("episodes")
+    for i, (detector, predictor) in enumerate((("gt", "gt"), ("noisy-gt", "geometric"), ("gt", "geometric"))):
+        record_live(directory / f"ep{i}.mcap", detector, predictor, steps=6, seed=10 + i, episode=f"ep{i}")
+    return directory
+
+
+def test_two_workers_give_the_same_per_episode_diffs_as_one(episodes: Path, tmp_path: Path) -> None:
+    options = ReplayOptions(predictor="gt")
+    serial = replay_directory(episodes, tmp_path / "one", options, workers=1)
+    pooled = replay_directory(episodes, tmp_path / "two", options, workers=2)
+    assert [o.source.name for o in serial] == [o.source.name for o in pooled] == ["ep0.mcap", "ep1.mcap", "ep2.mcap"]
+    for a, b in zip(serial, pooled, strict=True):
+        assert a.status == b.status == "complete"
+        assert a.diff is not None and b.diff is not None
+        assert a.diff.to_dict() == b.diff.to_dict()
+        assert a.output.parent == tmp_path / "one" and b.output.parent == tmp_path / "two"
+        beliefs = [[r.belief for r in EpisodeReader(o.output).steps()] for o in (a, b)]
+        assert beliefs[0] == beliefs[1]
+    # ep0 was recorded with gt + gt: replaying with the gt predictor reproduces it, the others change
+    identical = {o.source.name: o.diff.totals["identical_steps"] == o.diff.totals["steps"]
+                 for o in serial if o.diff is not None}
+    assert identical == {"ep0.mcap": True, "ep1.mcap": False, "ep2.mcap": False}
+    total = summary(serial)
+    assert total["episodes"] == 3 and total["steps"] == 18
+    assert total["atoms_added"] == sum(o.diff.totals["atoms_added"] for o in serial if o.diff is not None)
+    table = summary_table(serial)
+    assert all(name in table for name in ("ep0.mcap", "ep1.mcap", "ep2.mcap", "all"))
+
+
+def test_directory_cli_writes_outputs_and_a_summary(episodes: Path, tmp_path: Path,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "cli"
+    assert main(["replay", str(episodes), "--out", str(out), "--workers", "2", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert [Path(e["source"]).name for e in report["episodes"]] == ["ep0.mcap", "ep1.mcap", "ep2.mcap"]
+    assert report["summary"]["status"] == {"complete": 3, "stopped": 0, "failed": 0}
+    # no plug-in swapped: every episode reproduces its own recording
+    assert report["summary"]["identical_steps"] == report["summary"]["steps"] == 18
+    assert json.loads((out / SUMMARY_NAME).read_text())["summary"] == report["summary"]
+    assert sorted(p.name for p in out.glob("*.mcap")) == ["ep0.mcap", "ep1.mcap", "ep2.mcap"]
+
+
+def test_directory_checks_every_recording_before_starting(episodes: Path, tmp_path: Path,
+                                                          no_truth_recording: Path) -> None:
+    mixed = tmp_path / "mixed"
+    mixed.mkdir()
+    for name in ("ep0.mcap", "ep1.mcap"):
+        (mixed / name).write_bytes((episodes / name).read_bytes())
+    (mixed / "zz-no-truth.mcap").write_bytes(no_truth_recording.read_bytes())
+    with pytest.raises(MissingSensorsError, match=r"zz-no-truth\.mcap"):
+        replay_directory(mixed, tmp_path / "out", ReplayOptions(predictor="gt"), workers=2)
+    assert not (tmp_path / "out").exists()
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(ReplayError, match=r"no \.mcap recordings"):
+        replay_directory(empty, tmp_path / "o")
+    with pytest.raises(ReplayError, match="source directory"):
+        replay_directory(mixed, mixed)

@@ -1,0 +1,81 @@
+"""Replay with the plug-ins that made a recording reproduces its /belief exactly, step for step."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from conftest import NOISY_ARGS, STEPS
+
+from ogamus.core import StepRecord
+from recorder import topics as T
+from recorder.reader import EpisodeReader
+from replay.output import METADATA_REPLAY, replay_metadata
+from replay.reanalysis import pipeline_from_recording, reanalyze, replay_steps
+from replay.runner import ReplayOptions, replay_recording
+
+
+@pytest.mark.parametrize("fixture", ["gt_live", "noisy_live"])
+def test_replay_reproduces_the_logged_belief_exactly(fixture: str, request: pytest.FixtureRequest) -> None:
+    path, live = request.getfixturevalue(fixture)
+    reader = EpisodeReader(path)
+    replayed = list(reanalyze(reader, pipeline_from_recording(reader)))
+    assert len(replayed) == len(live) == STEPS
+    for record, original, logged in zip(replayed, live, reader.steps(), strict=True):
+        assert record.belief.to_dict() == original.belief.to_dict() == logged.belief.to_dict()
+        assert record.detections == original.detections
+        assert record.belief == logged.belief
+    # the beliefs are not trivial: objects were anchored and atoms predicted
+    assert replayed[-1].belief.objects and replayed[-1].belief.probabilities
+
+
+def test_pipeline_from_recording_uses_the_recorded_plugins(noisy_live: tuple[Path, list[StepRecord]]) -> None:
+    pipeline = pipeline_from_recording(noisy_live[0])
+    assert (pipeline.config.detector, pipeline.config.predictor) == ("noisy-gt", "geometric")
+    assert dict(pipeline.config.detector_args) == NOISY_ARGS
+    swapped = pipeline_from_recording(noisy_live[0], predictor="gt", detector_args={"recall": 0.5})
+    assert (swapped.config.detector, swapped.config.predictor) == ("noisy-gt", "gt")
+    assert dict(swapped.config.detector_args) == {**NOISY_ARGS, "recall": 0.5}  # args alone update the recorded
+
+
+def test_replayed_records_keep_everything_but_perception(gt_recording: Path) -> None:
+    reader = EpisodeReader(gt_recording)
+    steps = list(replay_steps(reader, pipeline_from_recording(reader)))
+    for s in steps:
+        assert s.failure is None
+        assert s.record.observation is s.logged.observation
+        assert (s.record.plan, s.record.action, s.record.result) == (s.logged.plan, s.logged.action, s.logged.result)
+
+
+def test_output_is_identical_where_replay_is_faithful_and_replays_itself(gt_recording: Path, tmp_path: Path) -> None:
+    out = tmp_path / "replayed.mcap"
+    outcome = replay_recording(gt_recording, out, ReplayOptions(copy_sensors=True))
+    assert outcome.status == "complete" and outcome.steps_written == STEPS
+    assert outcome.diff is not None and outcome.diff.totals["identical_steps"] == STEPS
+    source, replayed = EpisodeReader(gt_recording), EpisodeReader(out)
+    assert replayed.status == "finished"  # the source's result is carried over
+    assert [r.belief for r in replayed.steps()] == [r.belief for r in source.steps()]
+    assert replayed.check() == []  # with the sensors copied the output is a complete recording
+    meta = replay_metadata(replayed)
+    assert meta is not None and meta["source"] == str(gt_recording.resolve())
+    assert meta["outcome"] == {"status": "complete", "steps": STEPS, "error": None, "skipped": []}
+    again = list(reanalyze(replayed, pipeline_from_recording(replayed)))
+    assert [r.belief for r in again] == [r.belief for r in source.steps()]
+
+
+def test_output_without_sensors_is_small_and_points_at_its_source(gt_recording: Path, tmp_path: Path) -> None:
+    out = tmp_path / "light.mcap"
+    replay_recording(gt_recording, out, ReplayOptions(predictor="geometric"))
+    reader = EpisodeReader(out)
+    topics = reader.topics()
+    for topic in (T.TOPIC_RGB, T.TOPIC_DEPTH, T.TOPIC_GT_MASK):
+        assert topic not in topics
+    for topic in (T.TOPIC_BELIEF, T.TOPIC_DETECTIONS, T.TOPIC_GT_ATOMS, T.TOPIC_ACTION, T.TOPIC_PLAN):
+        assert topics[topic] == STEPS
+    assert out.stat().st_size < gt_recording.stat().st_size
+    assert reader.metadata[METADATA_REPLAY]["predictor"] == "geometric"
+    assert reader.info.config["predictor"] == "geometric"  # the output's config describes its own belief
+    assert reader.info.config["detector"] == "gt"
+    for logged, new in zip(EpisodeReader(gt_recording).steps(), reader.steps(), strict=True):
+        assert new.step == logged.step and new.time == logged.time
+        assert new.observation.pose == logged.observation.pose and new.plan == logged.plan
