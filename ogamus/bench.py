@@ -18,7 +18,9 @@ TARGETS: dict[str, str] = {
     "record": "recorder.bench:bench_record",
     "eval": "ogamus.eval.bench:bench_eval",
     "mapping": "ogamus.mapping.bench:bench_mapping",
+    "perception": "ogamus.perception.bench:bench_perception",
     "planner": "ogamus.planning.bench:bench_planner",
+    "replay": "replay.bench:bench_replay",
 }
 
 

@@ -14,7 +14,9 @@ def add_replay_parser(sub: Any) -> None:
         "replay", help="re-run perception over recordings with other detectors/predictors and diff the beliefs",
         description="Feed recorded observations through the perception pipeline again (the agent's own code), "
                     "write the re-analysed belief to a new MCAP and print how it differs from the logged one, "
-                    "with predicate precision/recall of both against the recorded ground truth.")
+                    "with predicate precision/recall of both against the recorded ground truth. Replaying with the "
+                    "recording's own plug-ins reproduces its belief exactly (depth is stored losslessly); RGB is "
+                    "stored as JPEG, so a detector that reads RGB sees slightly different pixels than live.")
     parser.add_argument("source", type=Path, metavar="FILE.mcap|DIR", help="a recording, or a directory of them")
     parser.add_argument("--detector", default=None,
                         help="registered name or module:attr (default: the one that made the recording)")

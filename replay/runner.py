@@ -16,6 +16,7 @@ import multiprocessing
 import time
 from collections.abc import Iterator, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -243,7 +244,11 @@ def replay_directory(source: str | Path, output: str | Path, options: ReplayOpti
             with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=context) as pool:
                 futures = {pool.submit(run_job, job): job for job in jobs}
                 for future in as_completed(futures):
-                    results[futures[future].source] = future.result()
+                    try:
+                        results[futures[future].source] = future.result()
+                    except BrokenProcessPool as exc:
+                        raise ReplayError(f"a replay worker process died while replaying {futures[future].source} "
+                                          f"({exc}); rerun with --workers 1 to see the error") from exc
                     if bar is not None:
                         bar.update(1)
     finally:
@@ -351,16 +356,22 @@ def format_outcome(outcome: ReplayOutcome, max_steps: int = 30, examples: int = 
     if logged is None or replayed is None:
         lines.append("  precision/recall: the recording has no /ground_truth/atoms")
     else:
-        lines.append(f"  precision / recall against ground truth over {t['steps_with_ground_truth']} steps:")
-        lines.append(f"    {'predicate':<12} {'logged P':>9} {'R':>6}   {'re-analysed P':>13} {'R':>6}   "
+        lines.append(f"  precision / recall against ground truth over {t['steps_with_ground_truth']} steps "
+                     f"(tp/predicted, tp/actual; '-' where that belief has no such atoms):")
+        lines.append(f"    {'predicate':<12} {'logged P':>16} {'R':>16}   {'re-analysed P':>16} {'R':>16}   "
                      f"{'dP':>6} {'dR':>6}")
-        names = [*sorted((set(logged) | set(replayed)) - {ALL}), ALL]
-        for name in names:
+        for name in [*sorted((set(logged) | set(replayed)) - {ALL}), ALL]:
             a, b = logged.get(name), replayed.get(name)
-            p0, r0 = (a["precision"], a["recall"]) if a else (float("nan"), float("nan"))
-            p1, r1 = (b["precision"], b["recall"]) if b else (float("nan"), float("nan"))
-            lines.append(f"    {name:<12} {p0:>9.3f} {r0:>6.3f}   {p1:>13.3f} {r1:>6.3f}   {p1 - p0:>+6.3f} "
-                         f"{r1 - r0:>+6.3f}")
+            delta = (f"{b['precision'] - a['precision']:>+6.3f} {b['recall'] - a['recall']:>+6.3f}" if a and b
+                     else f"{'-':>6} {'-':>6}")
+            lines.append(f"    {name:<12} {_cell(a, 'precision', 'predicted')} {_cell(a, 'recall', 'actual')}   "
+                         f"{_cell(b, 'precision', 'predicted')} {_cell(b, 'recall', 'actual')}   {delta}")
     if outcome.error:
         lines.append(f"  stopped: {outcome.error}")
     return "\n".join(lines)
+
+
+def _cell(counts: Mapping[str, Any] | None, rate: str, of: str) -> str:
+    if counts is None:
+        return f"{'-':>16}"
+    return f"{counts[rate]:.3f} ({counts['tp']}/{counts[of]})".rjust(16)

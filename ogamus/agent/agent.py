@@ -19,7 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from ogamus.core.classes import CONTAINER, OPENABLE
+from ogamus.belief.anchoring import AnchoringConfig
+from ogamus.belief.state import StateConfig
+from ogamus.core.classes import CONTAINER, OPENABLE, PICKUPABLE
 from ogamus.core.errors import ConfigError
 from ogamus.core.types import (
     Action,
@@ -38,7 +40,17 @@ from ogamus.core.types import (
 )
 from ogamus.mapping import EXPLORERS, MapConfig, NavigationGoal, Navigator, OccupancyMap, look_around_actions
 from ogamus.perception.pipeline import PerceptionPipeline, PipelineConfig
-from ogamus.planning import PLANNERS, Goal, PlanCache, PlanResult, PlanStatus, PlanStep, build_problem, load_domain
+from ogamus.planning import (
+    PLANNERS,
+    Goal,
+    PlanCache,
+    PlanResult,
+    PlanStatus,
+    PlanStep,
+    build_problem,
+    load_domain,
+    plan_still_valid,
+)
 
 # predicates that change with every move of the agent: they do not make a new plan necessary
 VOLATILE_PREDICATES: frozenset[str] = frozenset({"close_to", "viewing"})
@@ -71,8 +83,14 @@ class AgentConfig:
         if not 0.3 <= self.approach_distance <= 1.5:
             raise ConfigError(f"approach_distance must be in [0.3, 1.5] m, got {self.approach_distance}")
 
+    def pipeline_config(self) -> PipelineConfig:
+        return PipelineConfig(
+            anchoring=AnchoringConfig(min_sightings=self.min_sightings), state=StateConfig(epsilon=self.epsilon)
+        )
+
     def to_dict(self) -> dict[str, Any]:
         return {
+            "pipeline": self.pipeline_config().to_dict(),
             "detector": self.detector, "detector_args": dict(self.detector_args),
             "predictor": self.predictor, "predictor_args": dict(self.predictor_args),
             "explorer": self.explorer, "explorer_args": dict(self.explorer_args),
@@ -106,6 +124,8 @@ class _Routine:
     goal: NavigationGoal | None = None
     target_id: str | None = None
     queue: deque[Action] = field(default_factory=deque)
+    primitive: Action | None = None  # the manipulation this routine exists for, done after navigating
+    done: bool = False  # the primitive succeeded
     faced: bool = False
     failures: int = 0
 
@@ -118,7 +138,7 @@ class Agent:
         self.pipeline = PerceptionPipeline.from_names(
             detector=config.detector, predictor=config.predictor,
             detector_args=dict(config.detector_args), predictor_args=dict(config.predictor_args),
-            config=PipelineConfig.with_epsilon(config.epsilon),
+            config=config.pipeline_config(),
         )
         self.planner = PLANNERS.create(config.planner)
 
@@ -246,10 +266,18 @@ class _Episode:
         routine = self.routine
         if routine is None:
             return
-        if not result.success and action.kind is not ActionKind.MOVE_AHEAD:
+        if routine.primitive is not None and action.kind is routine.primitive.kind:
+            if result.success:
+                routine.done = True
+                return
             routine.failures += 1
             routine.queue.clear()
-            routine.faced = False
+            routine.faced = False  # approach and face the object again, then retry
+            if routine.failures >= self.config.max_action_failures:
+                self._give_up(routine, f"{action} failed: {result.reason}")
+        elif not result.success and action.kind is not ActionKind.MOVE_AHEAD:
+            routine.failures += 1
+            routine.queue.clear()
             if routine.failures >= self.config.max_action_failures:
                 self._give_up(routine, f"{action} failed: {result.reason}")
         elif not result.success:
@@ -315,8 +343,9 @@ class _Episode:
             if finished.step is not None:
                 if self.plan and self.plan[0] == finished.step:
                     self.plan.pop(0)
-                self.need_plan = True  # re-check the rest of the plan against the new belief
-                if not (self.routine is None and self.plan):
+                if not self.plan and self.goal_reached(belief):
+                    return Action(ActionKind.STOP), self._record("goal reached", replanned)
+                if not self._plan_holds(belief):  # the belief changed what the rest of the plan relied on
                     replanned = self._replan(belief) or replanned
                     self.last_signature = signature
         return Action(ActionKind.ROTATE_LEFT), self._record("idle: turning to look around", replanned)
@@ -344,6 +373,15 @@ class _Episode:
             self.plan = [s for s in self.plan if s.name != "stop"]
         return True
 
+    def _plan_holds(self, belief: Belief) -> bool:
+        if not self.plan:
+            return False
+        objects = {o.id: o.cls for o in self.relevant(belief)}
+        if not all(x in objects for step in self.plan for x in step.args):
+            return False
+        state = {a for a in belief.state if all(x in objects for x in a.args)}
+        return plan_still_valid(self.domain, self.plan, objects, state, self.goal)
+
     def _types_present(self, objects: Mapping[str, str]) -> bool:
         return self.goal_types <= set(objects.values())
 
@@ -362,9 +400,9 @@ class _Episode:
 
     def _container_to_inspect(self, belief: Belief, observation: Observation) -> _Routine | None:
         """A closed container may hide a goal object: open it while goal objects are missing."""
-        found = {o.cls for o in self.relevant(belief)}
-        if self.goal_types <= found or belief.holding is not None:
-            return None
+        missing = self.goal_types - {o.cls for o in self.relevant(belief)}
+        if not missing & PICKUPABLE or belief.holding is not None:
+            return None  # only small things hide in containers
         candidates = [
             o for o in self.confirmed(belief)
             if o.cls in CONTAINER and o.cls in OPENABLE and o.id not in self.inspected
@@ -401,9 +439,8 @@ class _Episode:
         kind = "navigate"
         primitive = _PRIMITIVES.get(_base_name(name))
         if primitive is not None:
-            routine = _Routine(label, step, "primitive", goal=goal, target_id=target.id)
-            routine.queue.append(Action(primitive, target.position, target.id))
-            return routine
+            return _Routine(label, step, "primitive", goal=goal, target_id=target.id,
+                            primitive=Action(primitive, target.position, target.id))
         return _Routine(label, step, kind, goal=goal, target_id=target.id)
 
     def _routine_action(self, routine: _Routine, belief: Belief, observation: Observation) -> Action | None:
@@ -417,9 +454,8 @@ class _Episode:
                 obj = belief.object(routine.target_id)
                 if routine.goal is not None:
                     routine.goal = replace(routine.goal, x=obj.position[0], y=obj.position[1], face=obj.position)
-                if routine.queue and routine.queue[0].kind in _PRIMITIVES.values():
-                    first = routine.queue[0]
-                    routine.queue[0] = Action(first.kind, obj.position, obj.id)
+                if routine.primitive is not None:
+                    routine.primitive = Action(routine.primitive.kind, obj.position, obj.id)
             except KeyError:
                 return None
         if routine.goal is not None and not routine.faced:
@@ -434,6 +470,8 @@ class _Episode:
                 routine.queue.extendleft(look_around_actions(observation.intrinsics))
         if routine.queue:
             return routine.queue.popleft()
+        if routine.primitive is not None and not routine.done:
+            return routine.primitive
         return None
 
 

@@ -1,7 +1,7 @@
 """Episode metrics: success-weighted path length, grounding and predicate precision/recall, Wilson intervals.
 
-Grounding (P_C, R_C): belief objects against ground-truth objects, matched one-to-one by class within
-``match_distance`` (0.5 m). Precision counts confirmed belief objects at the end of the episode; recall
+Grounding (P_C, R_C): belief objects against ground-truth objects, matched one-to-one by class when the
+belief position lies within ``match_distance`` (0.5 m) of the GT object's box. Precision counts confirmed belief objects at the end of the episode; recall
 counts the GT objects that were visible at some step. Predicates (P_Y, R_Y): at every step the
 thresholded belief atoms are mapped to GT ids through the current matching and compared with the GT
 atoms restricted to matched objects (as the paper does: only objects that match GT ones count),
@@ -61,7 +61,7 @@ def match_objects(
         for g in truth:
             if o.cls != g.type:
                 continue
-            d = math.dist(o.position, g.position)
+            d = _distance_to_box(o.position, g.aabb_min, g.aabb_max)
             if d <= max_distance:
                 pairs.append((d, o.id, g.id))
     pairs.sort()
@@ -72,6 +72,11 @@ def match_objects(
             matched[oid] = gid
             used.add(gid)
     return matched
+
+
+def _distance_to_box(point: Sequence[float], lo: Sequence[float], hi: Sequence[float]) -> float:
+    """0 inside the box: a belief position sits on the visible surface, not at the centre."""
+    return math.dist(point, [min(max(p, a), b) for p, a, b in zip(point, lo, hi, strict=True)])
 
 
 @dataclass

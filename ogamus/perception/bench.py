@@ -22,7 +22,8 @@ def bench_perception(args: argparse.Namespace) -> dict[str, Any]:
     seed = int(getattr(args, "seed", 0) or 0)
     frames = calibration_observations(steps, seed=seed, size=224)
     scene = frames[0].ground_truth
-    result: dict[str, Any] = {"steps": steps, "image": "224x224", "objects_in_scene": len(scene.objects) if scene else 0}
+    result: dict[str, Any] = {"steps": steps, "image": "224x224",
+                              "objects_in_scene": len(scene.objects) if scene else 0}
     for detector, predictor in (("gt", "gt"), ("noisy-gt", "geometric")):
         pipeline = PerceptionPipeline.from_names(detector, predictor)
         belief = Belief()

@@ -49,6 +49,17 @@ def detection_sort_key(d: Detection) -> tuple[float, str, Box, int]:
     return (-d.score, d.cls, d.bbox, -1 if d.mask_id is None else d.mask_id)
 
 
+def filter_detections(detections: Sequence[Detection], min_score: float, nms_iou: float) -> list[Detection]:
+    """The reference agent's post-processing: drop scores below ``min_score``, then, across classes,
+    drop the lower-scoring of any two boxes with IoU above ``nms_iou``. Order is kept."""
+    kept: list[Detection] = []
+    for det in sorted((d for d in detections if d.score >= min_score), key=detection_sort_key):
+        if all(box_iou(det.bbox, k.bbox) <= nms_iou for k in kept):
+            kept.append(det)
+    survivors = {id(d) for d in kept}
+    return [d for d in detections if id(d) in survivors]
+
+
 @dataclass(frozen=True)
 class GroundTruthBox:
     object: GTObject

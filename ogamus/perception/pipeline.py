@@ -6,7 +6,9 @@ step index, so a step replayed alone gives the same belief.
 
 Order within a step:
 
-1. ``detections = detector.detect(observation)`` (checked: boxes inside the image, scores in [0, 1]);
+1. ``detections = detector.detect(observation)`` (checked: boxes inside the image, scores in [0, 1]),
+   then filtered as the reference agent does: scores below ``min_score`` (0.3) dropped, and of two
+   boxes overlapping with IoU above ``nms_iou`` (0.8), whatever their classes, the lower-scoring one;
 2. each detection placed in the map frame from its box and the depth (``geometry.localize``);
 3. the effect of the last action resolved against the previous belief (``state.resolve_action_effect``),
    so the held object is known; the held object and a just-placed one are moved (``follow_manipulation``);
@@ -19,7 +21,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 from ogamus.belief.anchoring import AnchoringConfig, anchor, follow_manipulation
@@ -28,7 +30,7 @@ from ogamus.belief.state import StateConfig, resolve_action_effect, update_state
 from ogamus.core.errors import ConfigError, PluginError
 from ogamus.core.types import Atom, Belief, Detection, ObjectBelief, Observation, Vec3
 from ogamus.perception.boxes import box_inside_image
-from ogamus.perception.detectors import DETECTORS, Detector
+from ogamus.perception.detectors import DETECTORS, Detector, filter_detections
 from ogamus.perception.geometry import GeometryConfig, localize_detections
 
 
@@ -40,6 +42,8 @@ class PipelineConfig:
     predictor: str = "gt"
     detector_args: Mapping[str, Any] = field(default_factory=dict)
     predictor_args: Mapping[str, Any] = field(default_factory=dict)
+    min_score: float = 0.3  # detections scoring lower are not used (the reference's OBJ_SCORE_THRSH)
+    nms_iou: float = 0.8  # of two boxes overlapping more, of any classes, the lower-scoring goes (IOU_THRSH)
     geometry: GeometryConfig = field(default_factory=GeometryConfig)
     anchoring: AnchoringConfig = field(default_factory=AnchoringConfig)
     state: StateConfig = field(default_factory=StateConfig)
@@ -48,6 +52,8 @@ class PipelineConfig:
         for name, value in (("detector", self.detector), ("predictor", self.predictor)):
             if not isinstance(value, str) or not value:
                 raise ConfigError(f"{name} must be a registered name or 'module:attr', got {value!r}")
+        if not (0.0 <= self.min_score <= 1.0 and 0.0 <= self.nms_iou <= 1.0):
+            raise ConfigError(f"min_score and nms_iou must be in [0, 1], got {self.min_score} and {self.nms_iou}")
         # private copies, so a caller mutating its dict cannot change a built pipeline
         object.__setattr__(self, "detector_args", dict(self.detector_args))
         object.__setattr__(self, "predictor_args", dict(self.predictor_args))
@@ -56,10 +62,29 @@ class PipelineConfig:
     def with_epsilon(epsilon: float) -> PipelineConfig:
         return PipelineConfig(state=StateConfig(epsilon=epsilon))
 
+    @staticmethod
+    def from_dict(d: Mapping[str, Any]) -> PipelineConfig:
+        """Inverse of ``to_dict``; missing keys take their defaults, unknown keys raise ``ConfigError``."""
+        nested = {"geometry": GeometryConfig, "anchoring": AnchoringConfig, "state": StateConfig}
+        top = {f.name for f in fields(PipelineConfig)}
+        unknown = sorted(set(d) - top)
+        if unknown:
+            raise ConfigError(f"pipeline config has unknown key(s) {unknown}; known: {sorted(top)}")
+        values: dict[str, Any] = {k: v for k, v in d.items() if k not in nested}
+        for key, cls in nested.items():
+            part = d.get(key, {})
+            known = {f.name for f in fields(cls)}
+            bad = sorted(set(part) - known)
+            if bad:
+                raise ConfigError(f"pipeline config {key!r} has unknown key(s) {bad}; known: {sorted(known)}")
+            values[key] = cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in part.items()})
+        return PipelineConfig(**values)
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "detector": self.detector, "detector_args": dict(self.detector_args),
             "predictor": self.predictor, "predictor_args": dict(self.predictor_args),
+            "min_score": self.min_score, "nms_iou": self.nms_iou,
             "geometry": _fields(self.geometry), "anchoring": _fields(self.anchoring), "state": _fields(self.state),
         }
 
@@ -68,7 +93,7 @@ class PipelineConfig:
 class Perception:
     """What one step of perception produced."""
 
-    detections: tuple[Detection, ...]
+    detections: tuple[Detection, ...]  # the detector's output after min_score / nms_iou filtering
     belief: Belief
     positions: tuple[Vec3 | None, ...] = ()  # map-frame point of each detection (None: no valid depth)
 
@@ -150,7 +175,7 @@ class PerceptionPipeline:
                 )
             if not (math.isfinite(d.score) and 0.0 <= d.score <= 1.0):
                 raise PluginError(f"detector {self.config.detector!r} returned score {d.score} outside [0, 1]")
-        return tuple(found)
+        return tuple(filter_detections(found, self.config.min_score, self.config.nms_iou))
 
     def _predict(self, observation: Observation, belief: Belief, objects: Sequence[ObjectBelief]) -> dict[Atom, float]:
         predictions = self.predictor.predict(observation, belief, objects)

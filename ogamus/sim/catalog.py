@@ -77,7 +77,7 @@ def _finish(cls: str, parts: list[Part], joint: JointSpec | None = None,
     dx, dy, dz = -(lo[0] + hi[0]) / 2.0, -(lo[1] + hi[1]) / 2.0, -lo[2]
 
     def shift(v: tuple[float, float, float]) -> tuple[float, float, float]:
-        return (round(v[0] + dx, 4), round(v[1] + dy, 4), round(v[2] + dz, 4))
+        return (float(v[0] + dx), float(v[1] + dy), float(v[2] + dz))
 
     moved = [Part(p.shape, p.half, shift(p.center) if p.link == 0 else p.center, p.color, p.link, p.axis)
              for p in parts]

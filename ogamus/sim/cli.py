@@ -150,9 +150,9 @@ def regenerate_command(args: argparse.Namespace) -> int:
 
 def check_command(args: argparse.Namespace) -> int:
     from ogamus.core.errors import TaskFileError
-    from ogamus.sim.scene import generate_scene
-    from ogamus.sim.tasks import achievability_problems, load_tasks
+    from ogamus.sim.tasks import TaskChecker, load_tasks
 
+    checker = TaskChecker()
     results: dict[str, Any] = {}
     bad = 0
     for path in args.files:
@@ -163,12 +163,8 @@ def check_command(args: argparse.Namespace) -> int:
             bad += 1
             continue
         problems: list[str] = []
-        cache: dict[tuple[str, int], Any] = {}
         for spec in specs:
-            key = (spec.scene.layout, spec.scene.seed)
-            if key not in cache:
-                cache[key] = generate_scene(*key)
-            problems += achievability_problems(spec, cache[key])
+            problems += checker.problems(spec)
         results[str(path)] = {"valid": not problems, "episodes": len(specs), "problems": problems}
         bad += bool(problems)
     if args.json:

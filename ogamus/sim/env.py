@@ -107,21 +107,25 @@ class HouseholdEnv:
     def reset(self, episode: EpisodeSpec) -> Observation:
         if not isinstance(episode, EpisodeSpec):
             raise SceneError(f"reset needs an EpisodeSpec, got {type(episode).__name__}")
-        unknown = [t for t in episode.open_at_start if t not in CLASSES]
-        if unknown:
-            raise SceneError(f"episode {episode.episode!r}: open_at_start has unknown types {unknown}; "
-                             f"expected names from the catalog ({', '.join(CLASSES)})")
         return self.reset_scene(episode.scene, episode.agent_position, episode.agent_rotation,
                                 episode.initial_horizon, open_at_start=episode.open_at_start, fov=episode.agent_fov)
 
     def reset_scene(self, scene: SceneSpec, position: Vec3 | Sequence[float] | None = None, yaw: float = 0.0,
                     horizon: float = 30.0, open_at_start: Sequence[str] = (), fov: float | None = None
                     ) -> Observation:
-        """Start an episode in ``scene`` at a world floor ``position`` (a free spot if None)."""
+        """Start an episode in ``scene`` at a world floor ``position`` (a free spot if None).
+
+        A reset that raises leaves no episode running: the next ``step`` needs a successful reset.
+        """
         if self._closed:
             raise EnvStateError("this HouseholdEnv is closed; create a new one")
+        self._started = False
+        unknown = [t for t in open_at_start if t not in CLASSES]
+        if unknown:
+            raise SceneError(f"open_at_start has unknown types {unknown}; expected names from the catalog "
+                             f"({', '.join(CLASSES)})")
         self._load(scene)
-        state, description = self._require()
+        state, _ = self._require()
         state.reset()
         for i, cls in enumerate(state.types):
             if cls in open_at_start and state.openable[i]:
@@ -130,9 +134,12 @@ class HouseholdEnv:
             from ogamus.sim.tasks import random_start
 
             position, yaw = random_start(scene, scene.seed)
-        pos = [float(v) for v in position]
+        try:
+            pos = [float(v) for v in position]
+        except (TypeError, ValueError):
+            pos = []
         if len(pos) not in (2, 3) or not all(math.isfinite(v) for v in pos):
-            raise SceneError(f"agent position must be 2 or 3 finite numbers, got {position!r}")
+            raise SceneError(f"agent position must be 2 or 3 finite numbers (x, y[, z]), got {position!r}")
         if not (isinstance(yaw, int | float) and math.isfinite(yaw)):
             raise SceneError(f"agent rotation (yaw, degrees) must be a finite number, got {yaw!r}")
         limit = self.config.max_horizon
@@ -155,7 +162,6 @@ class HouseholdEnv:
         self._done = False
         self._started = True
         self._pixels = np.zeros(state.n, dtype=np.int64)
-        del description
         return self._observe(None, None)
 
     def step(self, action: Action) -> tuple[Observation, ActionResult]:
@@ -423,12 +429,13 @@ class HouseholdEnv:
         for k in order:
             frame = state.surface_frame(r, k)
             lx, ly, _ = frame.inverse_apply(float(point[0]), float(point[1]), float(point[2]))
-            yaw = held_yaw - frame.yaw
-            spot = find_spot(surfaces[k], model, yaw, state.free_check(r, k, model, yaw, moving=held),
-                             target=(lx, ly))
-            if spot is not None:
-                state.place(held, r, k, Frame(spot[0], spot[1], surfaces[k].center[2], yaw))
-                return ActionResult.ok()
+            for turn in (0.0, 90.0):  # as carried, else turned a quarter (a long thing across a shelf)
+                yaw = held_yaw - frame.yaw + turn
+                spot = find_spot(surfaces[k], model, yaw, state.free_check(r, k, model, yaw, moving=held),
+                                 target=(lx, ly))
+                if spot is not None:
+                    state.place(held, r, k, Frame(spot[0], spot[1], surfaces[k].center[2], yaw))
+                    return ActionResult.ok()
         return ActionResult.failed(f"Put failed: no free space for {state.ids[held]} on {state.ids[r]}")
 
     def _open_close(self, point: NDArray[np.float64], opening: bool) -> ActionResult:

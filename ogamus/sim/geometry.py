@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from enum import StrEnum
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,6 +22,8 @@ from numpy.typing import NDArray
 Vec3 = tuple[float, float, float]
 RGBA = tuple[float, float, float, float]
 FloatArray = NDArray[np.float64]
+
+_SIGNS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=np.float64)
 
 
 class Shape(StrEnum):
@@ -64,8 +67,8 @@ class Part:
 
     def corners(self) -> FloatArray:
         """The 8 corners of the part's box, 8 x 3."""
-        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=np.float64)
-        return np.asarray(self.center, dtype=np.float64) + signs * np.asarray(self.half, dtype=np.float64)
+        out: FloatArray = np.asarray(self.center, dtype=np.float64) + _SIGNS * np.asarray(self.half, dtype=np.float64)
+        return out
 
 
 class JointKind(StrEnum):
@@ -130,7 +133,16 @@ class ObjectModel:
         return rotated_half(self.size[0] / 2.0, self.size[1] / 2.0, yaw_deg)
 
     def corners(self, q: float = 0.0) -> FloatArray:
-        """Corners of every part in the object frame at joint position ``q`` (N x 3)."""
+        """Corners of every part in the object frame at joint position ``q`` (N x 3); do not modify."""
+        if q == 0.0:
+            return self._closed_corners
+        return self._corners(q)
+
+    @cached_property
+    def _closed_corners(self) -> FloatArray:
+        return self._corners(0.0)
+
+    def _corners(self, q: float) -> FloatArray:
         chunks: list[FloatArray] = []
         link_transform = self.joint.transform(q) if self.joint is not None else None
         for part in self.parts:

@@ -101,11 +101,19 @@ class NavGrid:
     def near_rects(self, rects: Sequence[RectT], within: float) -> NDArray[np.bool_]:
         """Free cells whose centre is within ``within`` (horizontally) of any rectangle."""
         xs, ys = self.centres()
+        rows, cols = self.shape
         mask = np.zeros(self.shape, dtype=bool)
+        res = self.resolution
         for x0, y0, x1, y1 in rects:
-            dx = np.maximum(np.maximum(x0 - xs, xs - x1), 0.0)
-            dy = np.maximum(np.maximum(y0 - ys, ys - y1), 0.0)
-            mask |= dy[:, None] ** 2 + dx[None, :] ** 2 <= within * within
+            c0 = max(0, math.floor((x0 - within - self.origin_x) / res))
+            c1 = min(cols, math.ceil((x1 + within - self.origin_x) / res) + 1)
+            r0 = max(0, math.floor((y0 - within - self.origin_y) / res))
+            r1 = min(rows, math.ceil((y1 + within - self.origin_y) / res) + 1)
+            if c0 >= c1 or r0 >= r1:
+                continue
+            dx = np.maximum(np.maximum(x0 - xs[c0:c1], xs[c0:c1] - x1), 0.0)
+            dy = np.maximum(np.maximum(y0 - ys[r0:r1], ys[r0:r1] - y1), 0.0)
+            mask[r0:r1, c0:c1] |= dy[:, None] ** 2 + dx[None, :] ** 2 <= within * within
         return mask & self.free
 
     def distances(self, start: tuple[int, int], targets: NDArray[np.bool_] | None = None) -> NDArray[np.float64]:

@@ -13,6 +13,7 @@ receptacle surfaces or inside containers (see ``geometry.Surface``).
 
 from __future__ import annotations
 
+import math
 import zlib
 from collections import Counter
 from collections.abc import Callable, Iterator, Sequence
@@ -22,7 +23,7 @@ import numpy as np
 
 from ogamus.core.errors import SceneError
 from ogamus.sim.catalog import build_model
-from ogamus.sim.geometry import Frame, ObjectModel, Surface, rects_overlap
+from ogamus.sim.geometry import Frame, ObjectModel, Surface, rects_overlap, yaw_matrix
 
 LAYOUTS: tuple[str, ...] = ("kitchen", "living_room", "bedroom", "bathroom", "apartment")
 ROOM_KINDS: tuple[str, ...] = ("kitchen", "living_room", "bedroom", "bathroom")
@@ -277,7 +278,7 @@ class _Ids:
         return f"{cls}_{n}"
 
 
-@dataclass
+@dataclass(eq=False)  # identity: the same object, not an equal one
 class _Obj:
     id: str
     type: str
@@ -502,7 +503,8 @@ class _Furnisher:
     def free_check(self, host: _Obj, k: int, model: ObjectModel, yaw: float) -> FreeCheck:
         """Whether ``model`` at (x, y) on surface ``k`` of ``host`` stays clear of every other box."""
         surface = host.model.surfaces[k]
-        others = [o for o in self.objects if o not in host.chain()]
+        supports = {id(o) for o in host.chain()}
+        others = [o for o in self.objects if id(o) not in supports]
         if not others:
             return lambda x, y: True
         lo = np.array([o.lo for o in others])
@@ -525,12 +527,14 @@ OVERLAP_TOLERANCE = 1e-3  # boxes may touch (an apple on a plate) but not interp
 
 def box_checker(link: Frame, z: float, model: ObjectModel, yaw: float, lo: np.ndarray, hi: np.ndarray) -> FreeCheck:
     """A test of a placement at (x, y, z) in the ``link`` frame against world boxes ``lo``/``hi`` (N x 3)."""
-    corners = model.corners(0.0)
+    turned = model.corners(0.0) @ yaw_matrix(link.yaw + yaw).T
+    box_lo, box_hi = turned.min(axis=0), turned.max(axis=0)
+    c, s = math.cos(math.radians(link.yaw)), math.sin(math.radians(link.yaw))
+    far_lo, far_hi = lo + OVERLAP_TOLERANCE, hi - OVERLAP_TOLERANCE
 
     def free(x: float, y: float) -> bool:
-        c = link.compose(Frame(x, y, z, yaw)).apply(corners)
-        a, b = c.min(axis=0), c.max(axis=0)
-        hit = np.all((a < hi - OVERLAP_TOLERANCE) & (b > lo + OVERLAP_TOLERANCE), axis=1)
+        offset = np.array([link.x + c * x - s * y, link.y + s * x + c * y, link.z + z])
+        hit = np.all((box_lo + offset < far_hi) & (box_hi + offset > far_lo), axis=1)
         return not bool(hit.any())
 
     return free

@@ -104,6 +104,7 @@ class _SceneFacts:
     scene: SceneDescription
     state: SceneState
     grid: NavGrid
+    components: list[np.ndarray]
 
     @staticmethod
     def of(scene: SceneDescription, open_types: Iterable[str] = ()) -> _SceneFacts:
@@ -112,16 +113,22 @@ class _SceneFacts:
         for i, cls in enumerate(state.types):
             if cls in wanted and state.openable[i]:
                 state.set_open(i, True)
-        return _SceneFacts(scene, state, scene_grid(scene))
+        return _SceneFacts(scene, state, scene_grid(scene), [])
 
     def accessible(self, i: int) -> bool:
         return not self.state.enclosed(i)
 
     def reach_mask(self, x: float, y: float) -> np.ndarray:
+        """Free cells connected to the free cell at (x, y); components are flooded once and reused."""
         start = self.grid.nearest_free(x, y, max_distance=0.1)
         if start is None:
             return np.zeros(self.grid.shape, dtype=bool)
-        return self.grid.reachable(start)
+        for component in self.components:
+            if component[start]:
+                return component
+        component = self.grid.reachable(start)
+        self.components.append(component)
+        return component
 
     def reachable(self, i: int, reach: np.ndarray) -> bool:
         return bool((self.grid.near_rects([self.state.footprint(i)], REACH_WITHIN) & reach).any())
@@ -160,6 +167,27 @@ def start_collides(scene: SceneDescription, x: float, y: float, radius: float = 
 
 
 # --------------------------------------------------------------------------- achievability
+
+
+class TaskChecker:
+    """Checks many episodes against their scenes, generating each scene (and its grid) once."""
+
+    def __init__(self) -> None:
+        self._scenes: dict[tuple[str, int], SceneDescription] = {}
+        self._facts: dict[tuple[str, int, tuple[str, ...]], _SceneFacts] = {}
+
+    def scene(self, layout: str, seed: int) -> SceneDescription:
+        key = (layout, seed)
+        if key not in self._scenes:
+            self._scenes[key] = generate_scene(layout, seed)
+        return self._scenes[key]
+
+    def problems(self, spec: EpisodeSpec) -> list[str]:
+        """As ``achievability_problems``."""
+        key = (spec.scene.layout, spec.scene.seed, tuple(sorted(set(spec.open_at_start))))
+        if key not in self._facts:
+            self._facts[key] = _SceneFacts.of(self.scene(key[0], key[1]), key[2])
+        return _problems(spec, self._facts[key])
 
 
 def achievability_problems(spec: EpisodeSpec, scene: SceneDescription | None = None) -> list[str]:

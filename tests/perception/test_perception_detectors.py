@@ -5,7 +5,7 @@ from ogamus.core import ConfigError, GroundTruth, GTObject, Intrinsics, Observat
 from ogamus.core.types import Detection
 from ogamus.perception import DETECTORS, NoisyGTDetector, detector_counts, measure_detector
 from ogamus.perception.boxes import box_iou
-from ogamus.perception.detectors import ground_truth_boxes, instance_boxes
+from ogamus.perception.detectors import filter_detections, ground_truth_boxes, instance_boxes
 from ogamus.perception.metrics import match_detections
 from ogamus.perception.testing import (
     DetectorContract,
@@ -125,3 +125,12 @@ def test_counts_need_ground_truth() -> None:
     obs = synthetic_observation(three_object_room(), Pose(0.6, 0.0, 1.5, 0.0, 30.0), with_ground_truth=False)
     with pytest.raises(PluginError, match="ground truth"):
         detector_counts(DETECTORS.create("gt"), [obs])
+
+
+def test_filtering_drops_low_scores_and_overlaps_across_classes() -> None:
+    apple = Detection("apple", 0.9, (0, 0, 10, 10))
+    tomato = Detection("tomato", 0.5, (0, 0, 10, 9))  # IoU 0.9 with the apple: the weaker goes
+    faint = Detection("mug", 0.2, (30, 30, 40, 40))
+    beside = Detection("mug", 0.6, (5, 0, 15, 10))  # IoU 1/3: kept
+    assert filter_detections([tomato, faint, apple, beside], 0.3, 0.8) == [apple, beside]
+    assert filter_detections([tomato, faint, apple], 0.0, 1.0) == [tomato, faint, apple]

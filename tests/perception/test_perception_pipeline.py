@@ -4,7 +4,7 @@ import sys
 
 import pytest
 
-from ogamus.core import Atom, Belief, Detection, Observation, PluginError, Pose, RegistryError
+from ogamus.core import Atom, Belief, ConfigError, Detection, Observation, PluginError, Pose, RegistryError
 from ogamus.perception import PerceptionPipeline, PipelineConfig
 from ogamus.perception.testing import synthetic_observation, three_object_room, without_ground_truth
 
@@ -69,7 +69,9 @@ def test_from_names_records_names_and_args() -> None:
     record = pipeline.config.to_dict()
     assert record["detector"] == "noisy-gt" and record["detector_args"] == {"seed": 7}
     assert record["predictor_args"] == {"close_distance": 1.0}
-    json.dumps(record)  # JSON-able for the episode metadata
+    assert PipelineConfig.from_dict(json.loads(json.dumps(record))) == pipeline.config  # JSON round trip
+    with pytest.raises(ConfigError, match="unknown key"):
+        PipelineConfig.from_dict({"anchoring": {"merge_radius": 0.3}})
     assert pipeline.predictor.close_distance == 1.0  # type: ignore[attr-defined]
     with pytest.raises(RegistryError, match="unknown detector 'yolo'"):
         PerceptionPipeline.from_names("yolo")

@@ -79,3 +79,14 @@ def test_output_without_sensors_is_small_and_points_at_its_source(gt_recording: 
     for logged, new in zip(EpisodeReader(gt_recording).steps(), reader.steps(), strict=True):
         assert new.step == logged.step and new.time == logged.time
         assert new.observation.pose == logged.observation.pose and new.plan == logged.plan
+
+
+def test_a_truncated_recording_replays_its_intact_prefix(gt_recording: Path, tmp_path: Path) -> None:
+    cut = tmp_path / "killed.mcap"
+    data = gt_recording.read_bytes()
+    cut.write_bytes(data[: len(data) * 2 // 3])
+    outcome = replay_recording(cut, tmp_path / "out.mcap")
+    kept = EpisodeReader(cut).step_indices
+    assert 0 < len(kept) < STEPS and outcome.steps_written == len(kept)
+    assert outcome.problems and "no footer" in outcome.problems[0]
+    assert outcome.diff is not None and outcome.diff.totals["identical_steps"] == len(kept)

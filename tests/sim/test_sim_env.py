@@ -14,12 +14,14 @@ from ogamus.core import (
     ActionError,
     ActionKind,
     Atom,
+    ConfigError,
     Env,
     EpisodeSpec,
     Observation,
     SceneError,
     SceneSpec,
 )
+from ogamus.sim.config import SimConfig
 from ogamus.sim.env import HouseholdEnv
 from ogamus.sim.errors import EnvStateError
 from ogamus.sim.tasks import random_start, witness_pose
@@ -357,3 +359,17 @@ class TestHouseholdEnvContract(EnvContract):
         position, yaw = random_start(scene, 1)
         return EpisodeSpec("contract", "objnav", scene, "(exists (?o - towel) (viewing ?o))", "objnav",
                            position, yaw)
+
+
+def test_without_ground_truth_the_observation_carries_none_and_actions_still_work() -> None:
+    with HouseholdEnv(SimConfig(ground_truth=False)) as env:
+        obs = start(env)
+        assert obs.ground_truth is None
+        fridge = env.state.ids[env.state.types.index("fridge")]
+        look_at(env, fridge)
+        centre = env.ground_truth_objects()[env.state.index[fridge]].position  # tools may still ask
+        opened, result = env.step(Action(ActionKind.OPEN, centre))
+        assert result.success and opened.ground_truth is None
+        assert env.state.is_open(env.state.index[fridge])
+    with pytest.raises(ConfigError, match="fov must be in"):
+        SimConfig(fov=200.0)

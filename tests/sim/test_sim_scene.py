@@ -71,13 +71,14 @@ def test_same_layout_and_seed_give_the_same_scene(scenes: dict[str, list[SceneDe
     assert digest(generate_scene("kitchen", -3)) != digest(generate_scene("kitchen", 3))
 
 
-def test_scenes_do_not_depend_on_the_python_hash_seed() -> None:
-    code = ("from ogamus.sim.scene import generate_scene; import sys; sys.path.insert(0, sys.argv[1]);"
-            "from test_sim_scene import digest; print(digest(generate_scene('apartment', 5)))")
+def test_scenes_do_not_depend_on_the_python_hash_seed_nor_need_pybullet() -> None:
+    code = ("import sys; sys.path.insert(0, sys.argv[1]); import ogamus.sim, ogamus.sim.cli, ogamus.sim.tasks;"
+            "from ogamus.sim.scene import generate_scene; from test_sim_scene import digest;"
+            "print(digest(generate_scene('apartment', 5)), 'pybullet' in sys.modules)")
     here = os.path.dirname(__file__)
     env = {**os.environ, "PYTHONHASHSEED": "12345"}
     out = subprocess.run([sys.executable, "-c", code, here], capture_output=True, text=True, env=env, check=True)
-    assert out.stdout.strip() == digest(generate_scene("apartment", 5))
+    assert out.stdout.split() == [digest(generate_scene("apartment", 5)), "False"]
 
 
 def test_bad_layouts_and_seeds_are_refused() -> None:
