@@ -21,7 +21,7 @@ import numpy as np
 
 from ogamus.belief.anchoring import AnchoringConfig
 from ogamus.belief.state import StateConfig
-from ogamus.core.classes import CONTAINER, OPENABLE, PICKUPABLE
+from ogamus.core.classes import OPENABLE, PICKUPABLE, RECEPTACLE
 from ogamus.core.errors import ConfigError
 from ogamus.core.types import (
     Action,
@@ -288,7 +288,7 @@ class _Episode:
     def _give_up(self, routine: _Routine, why: str) -> None:
         if routine.target_id is not None:
             self.failed_objects[routine.target_id] += 1
-        if routine.step is None and routine.goal is not None:
+        elif routine.step is None and routine.goal is not None:
             self.explorer.mark_unreachable(routine.goal)
         self.plan_message = f"gave up on {routine.label}: {why}"
         self.routine = None
@@ -335,11 +335,13 @@ class _Episode:
         for _ in range(8):  # a routine may finish at once; try the next one, never loop forever
             if self.routine is None:
                 self.routine = self._next_routine(belief, observation)
-            action = self._routine_action(self.routine, belief, observation)
+            current = self.routine
+            action = self._routine_action(current, belief, observation)
             if action is not None:
-                return action, self._record(self.routine.label, replanned)
-            finished = self.routine
-            self.routine = None
+                return action, self._record(current.label, replanned)
+            if self.routine is None:  # given up inside: the plan is gone, replan next time round
+                continue
+            finished, self.routine = current, None
             if finished.step is not None:
                 if self.plan and self.plan[0] == finished.step:
                     self.plan.pop(0)
@@ -388,35 +390,51 @@ class _Episode:
     def _next_routine(self, belief: Belief, observation: Observation) -> _Routine:
         if self.plan:
             return self._compile(self.plan[0], belief)
-        inspect = self._container_to_inspect(belief, observation)
+        inspect = self._receptacle_to_inspect(belief, observation, closed_only=True, within=4.0)
         if inspect is not None:
             return inspect
         goal = self.explorer.next_goal(self.grid, belief, observation.pose, self.rng)
+        if goal is None or goal.label.startswith("random"):
+            # the map holds no frontier: small goal objects may still sit unseen on or in furniture
+            inspect = self._receptacle_to_inspect(belief, observation, closed_only=False, within=math.inf)
+            if inspect is not None:
+                return inspect
         if goal is None:
             return _Routine("explore: look around", None, "look_around",
-                            queue=deque(Action(ActionKind.ROTATE_LEFT) for _ in range(12)))
+                            queue=deque(self._look_around(observation)))
         label = f"explore: go to ({goal.x:.2f}, {goal.y:.2f})"
         return _Routine(label, None, "navigate", goal=goal)
 
-    def _container_to_inspect(self, belief: Belief, observation: Observation) -> _Routine | None:
-        """A closed container may hide a goal object: open it while goal objects are missing."""
+    def _look_around(self, observation: Observation) -> list[Action]:
+        """A full turn at horizon 0, where tall furniture fits in the view, then back to the horizon we had."""
+        tilt = round(observation.pose.horizon / 30.0)
+        up = [Action(ActionKind.LOOK_UP if tilt > 0 else ActionKind.LOOK_DOWN) for _ in range(abs(tilt))]
+        back = [Action(ActionKind.LOOK_DOWN if tilt > 0 else ActionKind.LOOK_UP) for _ in range(abs(tilt))]
+        return [*up, *look_around_actions(observation.intrinsics), *back]
+
+    def _receptacle_to_inspect(
+        self, belief: Belief, observation: Observation, *, closed_only: bool, within: float
+    ) -> _Routine | None:
+        """While a small goal object is missing, look closely at furniture it may rest on, or open what may hide it."""
         missing = self.goal_types - {o.cls for o in self.relevant(belief)}
-        if not missing & PICKUPABLE or belief.holding is not None:
-            return None  # only small things hide in containers
+        if not missing & PICKUPABLE:
+            return None  # only small things hide on or in furniture
+        pose = observation.pose
+
+        def closed(o: ObjectBelief) -> bool:
+            return o.cls in OPENABLE and Atom("open", (o.id,)) not in belief.state
+
         candidates = [
             o for o in self.confirmed(belief)
-            if o.cls in CONTAINER and o.cls in OPENABLE and o.id not in self.inspected
-            and Atom("open", (o.id,)) not in belief.state and self.failed_objects[o.id] < 2
+            if o.cls in RECEPTACLE and o.id not in self.inspected and self.failed_objects[o.id] < 2
+            and (closed(o) if closed_only else True) and not (closed(o) and belief.holding is not None)
+            and math.dist(o.position[:2], (pose.x, pose.y)) <= within
         ]
         if not candidates:
             return None
-        pose = observation.pose
         nearest = min(candidates, key=lambda o: math.dist(o.position[:2], (pose.x, pose.y)))
-        if math.dist(nearest.position[:2], (pose.x, pose.y)) > 4.0:
-            return None
         self.inspected.add(nearest.id)
-        step = PlanStep("open", (nearest.id,))
-        routine = self._compile(step, belief)
+        routine = self._compile(PlanStep("open" if closed(nearest) else "inspect", (nearest.id,)), belief)
         routine.step = None  # exploration, not part of a plan
         routine.label = f"explore: inspect {nearest.id}"
         return routine
@@ -467,7 +485,7 @@ class _Episode:
                 return None
             routine.faced = True  # the navigator turns to face goal.face before it reports reached
             if routine.goal.look_around:
-                routine.queue.extendleft(look_around_actions(observation.intrinsics))
+                routine.queue.extendleft(reversed(self._look_around(observation)))
         if routine.queue:
             return routine.queue.popleft()
         if routine.primitive is not None and not routine.done:

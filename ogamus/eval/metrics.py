@@ -1,11 +1,12 @@
 """Episode metrics: success-weighted path length, grounding and predicate precision/recall, Wilson intervals.
 
 Grounding (P_C, R_C): belief objects against ground-truth objects, matched one-to-one by class when the
-belief position lies within ``match_distance`` (0.5 m) of the GT object's box. Precision counts confirmed belief objects at the end of the episode; recall
-counts the GT objects that were visible at some step. Predicates (P_Y, R_Y): at every step the
-thresholded belief atoms are mapped to GT ids through the current matching and compared with the GT
-atoms restricted to matched objects (as the paper does: only objects that match GT ones count),
-micro-averaged over the episode, also per predicate.
+belief position lies within ``match_distance`` (0.5 m) of the GT object's box. Precision counts confirmed
+belief objects at the end of the episode; recall counts the GT objects that were visible at some step.
+
+Predicates (P_Y, R_Y): at every step the thresholded belief atoms are mapped to GT ids through the
+current matching and compared with the GT atoms restricted to matched objects (as the paper does:
+only objects that match GT ones count), micro-averaged over the episode, also per predicate.
 """
 
 from __future__ import annotations
