@@ -57,6 +57,9 @@ def _normalise_yaw(yaw: float) -> float:
     return 0.0 if y >= 360.0 else y
 
 
+TOUCH_SLACK = 0.03  # metres
+
+
 class HouseholdEnv:
     """Deterministic pybullet household. The constructor only stores the config; ``reset`` builds."""
 
@@ -374,7 +377,9 @@ class HouseholdEnv:
             return -1, f"no object within {self.config.target_tolerance:.2f} m of the target point {where}"
         visible = [int(c) for c in candidates if self._pixels[c] > 0]
         pool = visible or [int(c) for c in candidates]
-        containing = [c for c in pool if d[c] <= 1e-9]
+        # a point on a small thing often lies a few millimetres outside its box (it was measured on the
+        # visible surface) while inside the box of the furniture it stands on: the small thing is meant
+        containing = [c for c in pool if d[c] <= TOUCH_SLACK]
         if containing:
             volume = np.prod(hi - lo, axis=1)
             return min(containing, key=lambda c: (float(volume[c]), c)), ""
