@@ -161,7 +161,8 @@ class Agent:
         goal.check(domain)
         episode = _Episode(self, domain, goal, spec)
         observation = env.reset(spec)
-        info = info or self.episode_info(spec, domain.text, type(env).__name__, __version__)
+        simulator = str(getattr(env, "description", f"{type(env).__module__}.{type(env).__name__}"))
+        info = info or self.episode_info(spec, domain.text, simulator, __version__)
         for observer in observers:
             observer.on_episode_start(info)
         belief = Belief()

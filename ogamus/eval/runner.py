@@ -63,6 +63,12 @@ class _MeasuredEnv:
         self.goal = goal
         self.start = _Start()
 
+    @property
+    def description(self) -> str:
+        """The measured env's own description, for the episode metadata."""
+        inner = self.env
+        return str(getattr(inner, "description", f"{type(inner).__module__}.{type(inner).__name__}"))
+
     def reset(self, episode: EpisodeSpec) -> Observation:
         observation = self.env.reset(episode)
         truth = _truth(observation)

@@ -96,6 +96,15 @@ class HouseholdEnv:
                  tb: TracebackType | None) -> None:
         self.close()
 
+    @property
+    def description(self) -> str:
+        """Simulator name and versions, for episode metadata."""
+        from importlib.metadata import version
+
+        from ogamus import __version__
+
+        return f"ogamus.sim.HouseholdEnv {__version__} (pybullet {version('pybullet')}, TinyRenderer)"
+
     def close(self) -> None:
         """Release the physics client; safe to call more than once."""
         if self._client is not None:
