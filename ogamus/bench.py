@@ -15,7 +15,8 @@ from ogamus.core.registry import resolve_reference
 TARGETS: dict[str, str] = {
     "sim": "ogamus.sim.bench:bench_sim",
     "agent": "ogamus.agent.bench:bench_agent",
-    "record": "recorder.bench:bench_record",
+    "record": "ogamus.agent.bench:bench_record",
+    "recorder": "recorder.bench:bench_record",
     "eval": "ogamus.eval.bench:bench_eval",
     "mapping": "ogamus.mapping.bench:bench_mapping",
     "perception": "ogamus.perception.bench:bench_perception",

@@ -227,6 +227,7 @@ class _Episode:
         self.domain = domain
         self.goal = goal
         self.goal_types = goal.types()
+        self.negated_only = _negated_only_unary(goal)
         self.spec = spec
         self.grid = OccupancyMap(self.config.map)
         self.navigator = Navigator()
@@ -318,7 +319,29 @@ class _Episode:
 
     def goal_reached(self, belief: Belief) -> bool:
         objects = {o.id: o.cls for o in self.confirmed(belief)}
-        return self.goal.holds(objects, belief.state)
+        return self.goal.holds(objects, belief.state | self._unproven(belief, objects))
+
+    def _unproven(self, belief: Belief, objects: Mapping[str, str]) -> set[Atom]:
+        """Atoms the goal wants false, assumed true until perception or our own action says otherwise.
+
+        Closed-world reasoning would take ``(not (open laptop_3))`` as proven for a laptop whose state
+        nobody ever saw (a false detection, say); the agent then stops at once. So for predicates the
+        goal only negates, an unknown atom counts against the goal: it is false only when a predictor
+        reported it false (p <= eps) or when the agent's own successful action made it false.
+        """
+        if not self.negated_only:
+            return set()
+        known_false = {a for a, p in belief.probabilities if p <= self.config.epsilon}
+        unproven = set()
+        for predicate in self.negated_only:
+            for oid, cls in objects.items():
+                atom = Atom(predicate, (oid,))
+                if cls not in self.goal_types or atom in belief.state or atom in known_false:
+                    continue
+                if Atom("manipulated", (oid,)) in belief.state:
+                    continue  # we changed it ourselves: the state's action effects know
+                unproven.add(atom)
+        return unproven
 
     def decide(self, observation: Observation, belief: Belief) -> tuple[Action, PlanRecord]:
         replanned = False
@@ -363,7 +386,7 @@ class _Episode:
         if not objects or not self._types_present(objects):
             self.plan, self.plan_status, self.plan_message = [], "exploring", "goal objects not found yet"
             return False
-        state = {a for a in belief.state if all(x in objects for x in a.args)}
+        state = {a for a in belief.state if all(x in objects for x in a.args)} | self._unproven(belief, objects)
         problem = build_problem(self.domain, objects, state, self.goal)
         before = self.cache.misses
         result: PlanResult = self.cache.solve(self.agent.planner, problem, self.config.planner_timeout)
@@ -382,7 +405,7 @@ class _Episode:
         objects = {o.id: o.cls for o in self.relevant(belief)}
         if not all(x in objects for step in self.plan for x in step.args):
             return False
-        state = {a for a in belief.state if all(x in objects for x in a.args)}
+        state = {a for a in belief.state if all(x in objects for x in a.args)} | self._unproven(belief, objects)
         return plan_still_valid(self.domain, self.plan, objects, state, self.goal)
 
     def _types_present(self, objects: Mapping[str, str]) -> bool:
@@ -502,6 +525,29 @@ _PRIMITIVES: dict[str, ActionKind] = {
     "open": ActionKind.OPEN,
     "close": ActionKind.CLOSE,
 }
+
+
+def _negated_only_unary(goal: Goal) -> frozenset[str]:
+    """Unary predicates that occur in the goal only under a ``not``."""
+    from ogamus.planning.goal import And, Exists, GoalAtom, Not, Or
+
+    positive: set[str] = set()
+    negative: set[str] = set()
+
+    def walk(formula: object, negated: bool) -> None:
+        if isinstance(formula, GoalAtom):
+            if len(formula.terms) == 1:
+                (negative if negated else positive).add(formula.predicate)
+        elif isinstance(formula, Not):
+            walk(formula.operand, not negated)
+        elif isinstance(formula, And | Or):
+            for operand in formula.operands:
+                walk(operand, negated)
+        elif isinstance(formula, Exists):
+            walk(formula.body, negated)
+
+    walk(goal.formula, False)
+    return frozenset(negative - positive)
 
 
 def _base_name(name: str) -> str:
