@@ -1,0 +1,203 @@
+"""Agents an evaluation suite can put in a row: the OGAMUS agent and the random baseline, by name.
+
+Every agent follows ``EpisodeAgent``: the ``run(env, spec, observers=..., on_progress=...)`` signature of
+``ogamus.agent.agent.Agent``, so ``ogamus.eval.runner.run_episode`` scores any of them the same way.
+A suite row names its agent (``"agent": "random"``); ``AGENTS`` maps the name to a factory taking the
+row. ``perceives`` tells the report whether grounding/predicate metrics mean anything for the agent.
+
+The random baseline is the one of the paper's Table 2 (the RoboTHOR 2021 challenge's): at every step
+an action drawn uniformly from ``MoveAhead, RotateLeft, RotateRight, LookUp, LookDown, Stop``.
+Manipulation is left out: it needs a target point, and a random point is not a legal action in any
+meaningful sense. The draws are seeded by ``(seed, episode id)``, so an episode gives the same actions
+whichever worker runs it and in whatever order.
+"""
+
+from __future__ import annotations
+
+import zlib
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from ogamus.core.errors import ConfigError
+from ogamus.core.registry import Registry
+from ogamus.core.types import (
+    MANIPULATION,
+    Action,
+    ActionKind,
+    Belief,
+    Env,
+    EpisodeInfo,
+    EpisodeSpec,
+    Observer,
+    StepRecord,
+)
+
+if TYPE_CHECKING:
+    from ogamus.agent.agent import AgentOutcome
+    from ogamus.eval.suite import RowConfig
+
+ROBOTHOR_RANDOM_ACTIONS: tuple[str, ...] = ("MoveAhead", "RotateLeft", "RotateRight", "LookUp", "LookDown", "Stop")
+
+
+@runtime_checkable
+class EpisodeAgent(Protocol):
+    """What ``run_episode`` needs of an agent: ``config.min_sightings`` and ``run``."""
+
+    @property
+    def config(self) -> Any: ...
+
+    def run(
+        self,
+        env: Env,
+        spec: EpisodeSpec,
+        *,
+        observers: Sequence[Observer] = (),
+        info: EpisodeInfo | None = None,
+        on_progress: Callable[[int], None] | None = None,
+    ) -> AgentOutcome: ...
+
+
+@dataclass(frozen=True)
+class RandomAgentConfig:
+    seed: int = 0
+    actions: tuple[str, ...] = ROBOTHOR_RANDOM_ACTIONS
+
+    def __post_init__(self) -> None:
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int):
+            raise ConfigError(f"random agent seed must be an integer, got {self.seed!r}")
+        problems = random_action_problems(self.actions)
+        if problems:
+            raise ConfigError("random agent: " + "; ".join(problems))
+        object.__setattr__(self, "actions", tuple(self.actions))
+
+    @property
+    def min_sightings(self) -> int:
+        """Read by the runner's perception score; the random agent builds no belief, so any value is moot."""
+        return 1
+
+    def kinds(self) -> tuple[ActionKind, ...]:
+        return tuple(ActionKind(a) for a in self.actions)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"agent": "random", "seed": self.seed, "actions": list(self.actions)}
+
+
+def random_action_problems(actions: object) -> list[str]:
+    """Why ``actions`` cannot be the random agent's action set (empty when it can)."""
+    if not isinstance(actions, list | tuple) or not actions:
+        return [f"actions must be a non-empty list of action names, got {actions!r}"]
+    allowed = [k.value for k in ActionKind if k not in MANIPULATION]
+    problems = []
+    for name in actions:
+        if name not in allowed:
+            problems.append(f"action {name!r} is not a target-free low-level action; expected one of {allowed}")
+    if len(set(actions)) != len(actions):
+        problems.append(f"actions repeat a name: {list(actions)} (repeat-free lists keep the draw uniform)")
+    return problems
+
+
+class RandomAgent:
+    """Uniformly random low-level actions until Stop is drawn or the step budget is spent."""
+
+    perceives = False
+
+    def __init__(self, config: RandomAgentConfig | None = None) -> None:
+        self.config = config if config is not None else RandomAgentConfig()
+
+    def run(
+        self,
+        env: Env,
+        spec: EpisodeSpec,
+        *,
+        observers: Sequence[Observer] = (),
+        info: EpisodeInfo | None = None,
+        on_progress: Callable[[int], None] | None = None,
+    ) -> AgentOutcome:
+        from ogamus import __version__
+        from ogamus.agent.agent import AgentOutcome
+        from ogamus.planning import load_domain
+
+        kinds = self.config.kinds()
+        rng = np.random.default_rng([self.config.seed, zlib.crc32(spec.episode.encode())])
+        observation = env.reset(spec)
+        if info is None:
+            info = EpisodeInfo(spec, load_domain(spec.domain).text, self.config.to_dict(), __version__,
+                               type(env).__name__)
+        for observer in observers:
+            observer.on_episode_start(info)
+        belief = Belief()
+        steps, stopped, path_length = 0, False, 0.0
+        for t in range(spec.max_steps):
+            action = Action(kinds[int(rng.integers(len(kinds)))])
+            next_observation, result = env.step(action)
+            belief = Belief(step=observation.step, agent_pose=observation.pose)
+            record = StepRecord(step=observation.step, time=observation.time, observation=observation, detections=(),
+                                belief=belief, action=action, result=result)
+            for observer in observers:
+                observer.on_step(record)
+            if action.kind is ActionKind.MOVE_AHEAD and result.success:
+                path_length += 0.25
+            steps = t + 1
+            if on_progress is not None:
+                on_progress(steps)
+            observation = next_observation
+            if action.kind is ActionKind.STOP:
+                stopped = True
+                break
+        return AgentOutcome(steps, stopped, "stop" if stopped else "budget", path_length, 0, observation, belief)
+
+
+# --------------------------------------------------------------------------- agents by name
+
+
+@dataclass(frozen=True)
+class AgentKind:
+    """A registered agent: its factory and the ``agent_args`` it accepts (checked when a suite loads)."""
+
+    build: Callable[[RowConfig], EpisodeAgent]
+    check_args: Callable[[Mapping[str, Any]], list[str]] = field(default=lambda args: [])
+    perceives: bool = True
+
+
+AGENTS: Registry[AgentKind] = Registry("agent")
+
+
+def _build_ogamus(row: RowConfig) -> EpisodeAgent:
+    from ogamus.agent.agent import Agent
+
+    agent: EpisodeAgent = Agent(row.agent_config())
+    return agent
+
+
+def _check_ogamus_args(args: Mapping[str, Any]) -> list[str]:
+    return [f"agent 'ogamus' takes its settings as row fields (detector, predictor, ...), not agent_args {dict(args)}"
+            ] if args else []
+
+
+def _build_random(row: RowConfig) -> EpisodeAgent:
+    return RandomAgent(RandomAgentConfig(seed=row.seed, actions=tuple(row.agent_args.get("actions",
+                                                                                        ROBOTHOR_RANDOM_ACTIONS))))
+
+
+def _check_random_args(args: Mapping[str, Any]) -> list[str]:
+    unknown = sorted(set(args) - {"actions"})
+    problems = [f"agent 'random' takes only 'actions' in agent_args, got unknown {unknown}"] if unknown else []
+    if "actions" in args:
+        problems += random_action_problems(args["actions"])
+    return problems
+
+
+AGENTS.add("ogamus", lambda: AgentKind(_build_ogamus, _check_ogamus_args, perceives=True))
+AGENTS.add("random", lambda: AgentKind(_build_random, _check_random_args, perceives=False))
+
+
+def agent_kind(name: str) -> AgentKind:
+    """The registered agent ``name`` (``RegistryError`` listing the names when unknown)."""
+    return AGENTS.create(name)
+
+
+def build_agent(row: RowConfig) -> EpisodeAgent:
+    return agent_kind(row.agent).build(row)

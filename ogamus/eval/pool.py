@@ -1,0 +1,513 @@
+"""Running a suite's jobs: in this process, in a local process pool, or as Ray tasks; resumable.
+
+Every episode is an independent ``Job``. A worker keeps one ``HouseholdEnv`` (and one agent per row)
+alive across the jobs it runs, so scenes are rebuilt only when they change. Results come back as
+they finish and the parent appends one JSON line per finished episode to ``results.jsonl`` in the
+output directory (flushed and synced at once), so a killed run loses at most the episodes in flight;
+running again skips every job whose line exists with the same fingerprint (row behaviour + episode).
+An episode that raises is written to ``errors.jsonl`` instead and runs again next time.
+
+Backends (one protocol, ``Backend.run(jobs) -> Iterator[JobOutcome]``):
+
+* ``InProcess()``: one worker, this process (``--workers 1``; handy under a debugger).
+* ``LocalPool(workers)``: ``spawn`` processes (pybullet and forked state do not mix).
+* ``RayPool(address)``: the same job function as Ray tasks (``pip install 'ogamus[ray]'``); ``"local"``
+  starts a private local instance. Every node needs ogamus installed (or a Ray ``runtime_env``).
+
+Recording: with ``record=DIR`` every worker writes ``DIR/<row>/worker-<id>/`` with its own manifest,
+so parallel workers never share one (``ogamus replay`` reads each of those folders).
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import os
+import socket
+import time
+import traceback
+from collections.abc import Iterator, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Protocol, cast
+
+from ogamus.core.errors import ConfigError, OgamusError
+from ogamus.core.types import EpisodeResult
+from ogamus.eval.suite import Job, Suite
+
+if TYPE_CHECKING:
+    import multiprocessing.queues
+
+    from ogamus.eval.baselines import EpisodeAgent
+
+RESULTS_NAME = "results.jsonl"
+ERRORS_NAME = "errors.jsonl"
+LINE_FORMAT = "ogamus.eval.result/1"
+
+
+class EvalRunError(OgamusError):
+    """An episode raised while ``fail_fast`` was set, or the backend could not run at all."""
+
+
+@dataclass(frozen=True)
+class JobOutcome:
+    """What a worker sends back for one job: the scored result, or the error that stopped the episode."""
+
+    key: str
+    fingerprint: str
+    row: str
+    task: str
+    episode: str
+    result: EpisodeResult | None
+    error: str | None = None
+    perceives: bool = True
+    wall_seconds: float = 0.0
+    worker: str = ""
+    recording: str | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.result is not None
+
+    def to_line(self) -> dict[str, Any]:
+        return {"format": LINE_FORMAT, "key": self.key, "fingerprint": self.fingerprint, "row": self.row,
+                "task": self.task, "episode": self.episode,
+                "result": None if self.result is None else self.result.to_dict(), "error": self.error,
+                "perceives": self.perceives, "wall_seconds": self.wall_seconds, "worker": self.worker,
+                "recording": self.recording}
+
+    @staticmethod
+    def from_line(d: Mapping[str, Any]) -> JobOutcome:
+        if d.get("format") != LINE_FORMAT:
+            raise ValueError(f"expected a line of format {LINE_FORMAT!r}, got {d.get('format')!r}")
+        result = d.get("result")
+        return JobOutcome(
+            key=str(d["key"]), fingerprint=str(d["fingerprint"]), row=str(d["row"]), task=str(d["task"]),
+            episode=str(d["episode"]), result=None if result is None else EpisodeResult.from_dict(result),
+            error=d.get("error"), perceives=bool(d.get("perceives", True)),
+            wall_seconds=float(d.get("wall_seconds", 0.0)), worker=str(d.get("worker", "")),
+            recording=d.get("recording"),
+        )
+
+
+# --------------------------------------------------------------------------- the result store
+
+
+@dataclass
+class StoredResults:
+    outcomes: dict[str, JobOutcome]
+    notes: list[str] = field(default_factory=list)  # e.g. a truncated last line left by a killed run
+
+
+class ResultStore:
+    """``results.jsonl`` (finished episodes) and ``errors.jsonl`` (episodes that raised) in one directory."""
+
+    def __init__(self, directory: Path | str) -> None:
+        self.directory = Path(directory)
+
+    @property
+    def results_path(self) -> Path:
+        return self.directory / RESULTS_NAME
+
+    @property
+    def errors_path(self) -> Path:
+        return self.directory / ERRORS_NAME
+
+    def load(self) -> StoredResults:
+        """Finished outcomes by key (a later line for the same key wins)."""
+        stored = StoredResults({})
+        path = self.results_path
+        if not path.exists():
+            return stored
+        text = path.read_text(encoding="utf-8")
+        lines = text.split("\n")
+        for number, line in enumerate(lines, start=1):
+            if not line.strip():
+                continue
+            try:
+                outcome = JobOutcome.from_line(json.loads(line))
+            except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+                if number == len(lines) and not text.endswith("\n"):  # killed while writing its last line
+                    stored.notes.append(f"{path}: ignored an incomplete last line (line {number}); "
+                                        f"that episode runs again")
+                    continue
+                raise ConfigError(f"{path} line {number} is not a result line ({exc}); it was not written by "
+                                  f"'ogamus eval' or is damaged: fix or remove the line") from exc
+            stored.outcomes[outcome.key] = outcome
+        return stored
+
+    def append(self, outcome: JobOutcome) -> None:
+        self.directory.mkdir(parents=True, exist_ok=True)
+        path = self.results_path if outcome.ok else self.errors_path
+        _drop_incomplete_last_line(path)
+        with path.open("a", encoding="utf-8") as f:
+            f.write(json.dumps(outcome.to_line(), sort_keys=True) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+
+
+def _drop_incomplete_last_line(path: Path) -> None:
+    """A run killed while writing leaves half a line at the end (``load`` ignores it): cut it before appending."""
+    if not path.exists() or path.stat().st_size == 0:
+        return
+    with path.open("rb+") as f:
+        data = f.read()
+        if data.endswith(b"\n"):
+            return
+        f.truncate(data.rfind(b"\n") + 1)
+
+
+# --------------------------------------------------------------------------- a worker
+
+
+class WorkerState:
+    """A worker's long-lived resources: one simulator, one agent per row, one recorder per row."""
+
+    def __init__(self, label: str) -> None:
+        self.label = label
+        self._env: Any = None
+        self._agents: dict[str, EpisodeAgent] = {}
+        self._recorders: dict[str, Any] = {}
+        self._imported: set[str] = set()
+
+    def run(self, job: Job) -> JobOutcome:
+        from ogamus.agent.agent import Agent
+        from ogamus.eval.baselines import build_agent
+        from ogamus.eval.runner import run_episode
+        from ogamus.eval.suite import import_plugins
+
+        start = time.perf_counter()
+        recorder = None
+        try:
+            missing = [m for m in job.plugins if m not in self._imported]
+            import_plugins(missing)
+            self._imported.update(missing)
+            agent = self._agent(job, build_agent)
+            recorder = self._recorder(job)
+            env = self._environment()
+            observers = [recorder] if recorder is not None else []
+            # run_episode is typed for the OGAMUS agent; any EpisodeAgent has what it uses (run, config)
+            result = run_episode(cast(Agent, agent), env, job.spec, observers)
+        except Exception:  # the episode fails, the suite goes on: the parent records and reports it
+            error = traceback.format_exc()
+            if recorder is not None:
+                try:
+                    recorder.abort("episode raised: see errors.jsonl")
+                except (OgamusError, OSError) as exc:
+                    error += f"\n(finishing its recording failed too: {type(exc).__name__}: {exc})"
+            error += self._reset_environment()
+            return self._outcome(job, None, error=error, wall_seconds=time.perf_counter() - start)
+        recording = None
+        if recorder is not None and recorder.last_file is not None:
+            recording = str(recorder.last_file)
+        return self._outcome(job, result, perceives=bool(getattr(agent, "perceives", True)),
+                             wall_seconds=time.perf_counter() - start, recording=recording)
+
+    def _outcome(self, job: Job, result: EpisodeResult | None, *, error: str | None = None, perceives: bool = True,
+                 wall_seconds: float = 0.0, recording: str | None = None) -> JobOutcome:
+        return JobOutcome(job.key, job.fingerprint, job.row.name, job.task, job.spec.episode, result, error=error,
+                          perceives=perceives, wall_seconds=wall_seconds, worker=self.label, recording=recording)
+
+    def _agent(self, job: Job, build: Any) -> EpisodeAgent:
+        key = json.dumps(job.row.behaviour(), sort_keys=True)
+        if key not in self._agents:
+            self._agents[key] = build(job.row)
+        return self._agents[key]
+
+    def _recorder(self, job: Job) -> Any:
+        if job.record is None:
+            return None
+        directory = str(Path(job.record) / f"worker-{self.label}")
+        if directory not in self._recorders:
+            from recorder import EpisodeRecorder
+
+            run_config = {"row": job.row.name, **job.row.behaviour()}
+            self._recorders[directory] = EpisodeRecorder(directory, run_config=run_config).open()
+        return self._recorders[directory]
+
+    def _environment(self) -> Any:
+        if self._env is None:
+            from ogamus.sim import HouseholdEnv, SimConfig
+
+            self._env = HouseholdEnv(SimConfig())
+        return self._env
+
+    def _reset_environment(self) -> str:
+        """After an episode raised the simulator may be half-way through something: the next job gets a fresh one.
+
+        Returns a note when closing the old one failed too ("" otherwise), for the error report.
+        """
+        env, self._env = self._env, None
+        if env is None:
+            return ""
+        try:
+            env.close()
+        except (OgamusError, OSError) as exc:
+            return f"\n(closing its simulator failed too: {type(exc).__name__}: {exc})"
+        return ""
+
+    def close(self) -> None:
+        for recorder in self._recorders.values():
+            recorder.close()
+        self._recorders.clear()
+        note = self._reset_environment()
+        if note:
+            raise EvalRunError(note.strip())
+
+
+# one per worker process of a pool (never used in the parent): the process's simulator and agents
+_PROCESS_STATE: WorkerState | None = None
+
+
+def _init_pool_worker(labels: multiprocessing.queues.Queue[str]) -> None:
+    import atexit
+
+    global _PROCESS_STATE
+    _PROCESS_STATE = WorkerState(labels.get(timeout=60))
+    atexit.register(_PROCESS_STATE.close)
+
+
+def run_job_in_worker(job: Job) -> JobOutcome:
+    """The job function of pool and Ray workers: uses (and on first use creates) the process's state."""
+    global _PROCESS_STATE
+    if _PROCESS_STATE is None:  # a Ray worker: no initializer runs there
+        import atexit
+
+        _PROCESS_STATE = WorkerState(f"{socket.gethostname()}-{os.getpid()}")
+        atexit.register(_PROCESS_STATE.close)
+    return _PROCESS_STATE.run(job)
+
+
+# --------------------------------------------------------------------------- backends
+
+
+class Backend(Protocol):
+    name: str
+    workers: int
+
+    def run(self, jobs: Sequence[Job]) -> Iterator[JobOutcome]:
+        """Outcomes in the order the jobs finish."""
+        ...
+
+
+class InProcess:
+    name = "in-process"
+    workers = 1
+
+    def run(self, jobs: Sequence[Job]) -> Iterator[JobOutcome]:
+        state = WorkerState("0")
+        try:
+            for job in jobs:
+                yield state.run(job)
+        finally:
+            state.close()
+
+
+class LocalPool:
+    """``workers`` spawned processes; each keeps its simulator across jobs."""
+
+    name = "local-pool"
+
+    def __init__(self, workers: int) -> None:
+        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+            raise ConfigError(f"workers must be a positive integer, got {workers!r}")
+        self.workers = workers
+
+    def run(self, jobs: Sequence[Job]) -> Iterator[JobOutcome]:
+        import multiprocessing
+
+        if not jobs:
+            return
+        context = multiprocessing.get_context("spawn")
+        labels: multiprocessing.queues.Queue[str] = context.Queue()
+        count = min(self.workers, len(jobs))
+        for i in range(count):
+            labels.put(str(i))
+        executor = ProcessPoolExecutor(max_workers=count, mp_context=context, initializer=_init_pool_worker,
+                                       initargs=(labels,))
+        try:
+            pending: set[Future[JobOutcome]] = {executor.submit(run_job_in_worker, job) for job in jobs}
+            while pending:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    try:
+                        outcome = future.result()
+                    except BrokenProcessPool as exc:
+                        raise EvalRunError(
+                            f"a worker process died ({exc}); the episodes finished so far are kept, run the same "
+                            f"command again to resume"
+                        ) from exc
+                    yield outcome
+        finally:
+            executor.shutdown(wait=True, cancel_futures=True)
+
+
+class RayPool:
+    """The jobs as Ray tasks on the cluster at ``address`` (``"local"``: start a private local instance)."""
+
+    name = "ray"
+
+    def __init__(self, address: str, num_cpus: int | None = None) -> None:
+        if not address:
+            raise ConfigError("--ray needs a cluster address such as 'ray://head:10001', 'auto' or 'local'")
+        self.address = address
+        self.num_cpus = num_cpus
+        self.workers = num_cpus or 0  # known once connected
+
+    def run(self, jobs: Sequence[Job]) -> Iterator[JobOutcome]:
+        ray = _import_ray()
+        if not jobs:
+            return
+        started = False
+        if not ray.is_initialized():
+            kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
+            if self.address == "local":
+                kwargs["num_cpus"] = self.num_cpus
+            else:
+                kwargs["address"] = self.address
+            ray.init(**kwargs)
+            started = True
+        try:
+            self.workers = int(ray.cluster_resources().get("CPU", 0))
+            remote = ray.remote(num_cpus=1, max_retries=0)(run_job_in_worker)
+            pending = [remote.remote(job) for job in jobs]
+            while pending:
+                done, pending = ray.wait(pending, num_returns=1)
+                for ref in done:
+                    try:
+                        outcome = ray.get(ref)
+                    except ray.exceptions.RayError as exc:
+                        raise EvalRunError(
+                            f"a Ray task failed outside the episode ({type(exc).__name__}: {exc}); the episodes "
+                            f"finished so far are kept, run the same command again to resume"
+                        ) from exc
+                    yield outcome
+        finally:
+            if started:
+                ray.shutdown()
+
+
+def _import_ray() -> Any:
+    try:
+        return importlib.import_module("ray")
+    except ImportError as exc:
+        raise ConfigError(f"--ray needs the optional dependency ray: pip install 'ogamus[ray]' ({exc})") from exc
+
+
+def make_backend(workers: int | None = None, ray_address: str | None = None) -> Backend:
+    """``--workers N`` / ``--ray ADDRESS`` to a backend: one worker runs here, more in a spawned pool."""
+    if ray_address is not None:
+        if workers is not None:
+            raise ConfigError("give either --workers N (local processes) or --ray ADDRESS, not both")
+        return RayPool(ray_address)
+    count = workers if workers is not None else max(1, os.cpu_count() or 1)
+    if count == 1:
+        return InProcess()
+    return LocalPool(count)
+
+
+# --------------------------------------------------------------------------- running a suite
+
+
+@dataclass
+class RunSummary:
+    """The outcomes of every job of a plan (stored ones and new ones), and what this run did."""
+
+    jobs: list[Job]
+    outcomes: dict[str, JobOutcome]  # finished, by job key
+    errors: dict[str, JobOutcome]  # raised in this run, by job key
+    ran: int  # jobs executed by this run (finished or raised)
+    reused: int  # jobs skipped because their result was already stored
+    wall_seconds: float
+    backend: str
+    workers: int
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def episodes_per_hour(self) -> float:
+        return 3600.0 * self.ran / self.wall_seconds if self.ran and self.wall_seconds > 0 else 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"jobs": len(self.jobs), "finished": len(self.outcomes), "errors": len(self.errors), "ran": self.ran,
+                "reused": self.reused, "wall_seconds": self.wall_seconds, "backend": self.backend,
+                "workers": self.workers, "episodes_per_hour": self.episodes_per_hour, "notes": list(self.notes)}
+
+
+def plan(jobs: Sequence[Job], store: ResultStore) -> tuple[list[Job], dict[str, JobOutcome], list[str]]:
+    """Split ``jobs`` into those to run and the stored outcomes to reuse; refuses stale results."""
+    stored = store.load()
+    todo: list[Job] = []
+    reused: dict[str, JobOutcome] = {}
+    stale: list[str] = []
+    for job in jobs:
+        found = stored.outcomes.get(job.key)
+        if found is None:
+            todo.append(job)
+        elif found.fingerprint != job.fingerprint:
+            stale.append(job.key)
+        else:
+            reused[job.key] = found
+    if stale:
+        shown = ", ".join(stale[:5]) + (f" and {len(stale) - 5} more" if len(stale) > 5 else "")
+        raise ConfigError(
+            f"{store.results_path} holds results of {len(stale)} episode(s) run with another configuration "
+            f"(row settings, max_steps or the episode changed): {shown}. Choose another --out-dir, or delete "
+            f"the file to run them again"
+        )
+    return todo, reused, stored.notes
+
+
+def run_jobs(
+    jobs: Sequence[Job],
+    backend: Backend,
+    out_dir: Path | str,
+    *,
+    progress: bool = True,
+    fail_fast: bool = False,
+) -> RunSummary:
+    """Run the jobs without a stored result; stream each outcome into the store as it arrives."""
+    from tqdm import tqdm
+
+    store = ResultStore(out_dir)
+    todo, outcomes, notes = plan(jobs, store)
+    errors: dict[str, JobOutcome] = {}
+    start = time.perf_counter()
+    ran = 0
+    with tqdm(total=len(todo), disable=not progress or not todo, unit="episode", desc="eval", leave=False) as bar:
+        stream = backend.run(todo)
+        try:
+            for outcome in stream:
+                ran += 1
+                store.append(outcome)
+                bar.update(1)
+                if outcome.ok:
+                    outcomes[outcome.key] = outcome
+                else:
+                    errors[outcome.key] = outcome
+                    last = (outcome.error or "").strip().splitlines()[-1:] or ["?"]
+                    bar.write(f"episode {outcome.key} raised: {last[0]} (traceback in {store.errors_path})")
+                    if fail_fast:
+                        raise EvalRunError(f"episode {outcome.key} raised (--fail-fast):\n{outcome.error}")
+                bar.set_postfix(successes=sum(o.result.success for o in outcomes.values() if o.result is not None),
+                                errors=len(errors))
+        finally:
+            close = getattr(stream, "close", None)
+            if close is not None:
+                close()
+    return RunSummary(list(jobs), outcomes, errors, ran, len(jobs) - len(todo), time.perf_counter() - start,
+                      backend.name, backend.workers, notes)
+
+
+def evaluate_suite(
+    suite: Suite,
+    out_dir: Path | str,
+    backend: Backend | None = None,
+    *,
+    record: Path | str | None = None,
+    progress: bool = True,
+    fail_fast: bool = False,
+) -> RunSummary:
+    """Every job of ``suite`` (resuming from ``out_dir``) on ``backend`` (default: in this process)."""
+    return run_jobs(suite.jobs(record), backend or InProcess(), out_dir, progress=progress, fail_fast=fail_fast)

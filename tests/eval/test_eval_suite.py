@@ -1,0 +1,127 @@
+import json
+from pathlib import Path
+from typing import Any
+
+import pytest
+from eval_helpers import TASKS_DIR, suite_data, write_suite
+
+from ogamus.core.errors import ConfigError
+from ogamus.eval.suite import SUITES_DIR, SuiteError, load_suite
+from ogamus.perception.detectors import DETECTORS
+
+
+def test_shipped_suites_load_and_expand_to_every_task_row_and_episode() -> None:
+    smoke = load_suite("smoke")
+    paper = load_suite("paper")
+    assert smoke.path.resolve() == (SUITES_DIR / "smoke.json").resolve()
+    for suite in (smoke, paper):
+        assert [t.name for t in suite.tasks] == ["on", "open", "close", "objnav"]
+        names = {r.name for r in suite.rows} | {s.name for s in suite.skipped}
+        assert names == {"random", "noisy-gt", "learned", "gt"}
+        if "learned" not in DETECTORS:
+            assert [s.name for s in suite.skipped] == ["learned"]
+            assert "not registered" in suite.skipped[0].reason
+        expected = sum(len(suite.episodes[t.name]) * len(suite.rows_for(t.name)) for t in suite.tasks)
+        assert len(suite.jobs()) == expected
+    assert all(len(specs) == 2 and all(s.max_steps == 40 for s in specs) for specs in smoke.episodes.values())
+    assert len(paper.episodes["on"]) == len(json.loads((TASKS_DIR / "test_on.json").read_text()))
+    # smoke borrows the paper's reference figures
+    assert {e.label for e in smoke.reference} == {e.label for e in paper.reference}
+    objnav_random = [e for e in paper.reference if e.task == "objnav" and e.row == "random"]
+    assert objnav_random[0].values == {"success_robothor": 0.0172, "spl": 0.0133}
+
+
+def test_a_suite_with_several_bad_rows_gives_one_error_listing_all(tmp_path: Path) -> None:
+    rows = [
+        {"name": "gt", "detector": "gt", "predictor": "gt"},
+        {"name": "typo", "detector": "no-such-detector"},
+        {"name": "typed", "epsilon": "small", "seed": 1.5},
+        {"name": "random", "agent": "random", "detector": "gt"},
+        {"name": "keys", "detecter": "gt"},
+    ]
+    tasks = [{"name": "open", "file": str(TASKS_DIR / "{split}_open.json")},
+             {"name": "missing", "file": "nowhere/{split}_missing.json"}]
+    path = write_suite(tmp_path, rows=rows, tasks=tasks, settings={"episodes": "two"})
+    with pytest.raises(SuiteError) as caught:
+        load_suite(path)
+    error = caught.value
+    assert isinstance(error, ConfigError)
+    text = "\n".join(error.problems)
+    assert "'no-such-detector' is not registered" in text
+    assert "'epsilon' must be a number" in text and "'seed' must be an integer" in text
+    assert "perceives nothing" in text
+    assert "unknown key(s) ['detecter']" in text
+    assert "'episodes' must be a positive integer" in text
+    assert len(error.problems) >= 6
+    assert str(path) in str(error)
+
+
+def test_task_file_problems_are_reported_before_anything_runs(tmp_path: Path) -> None:
+    (tmp_path / "test_bad.json").write_text(json.dumps([{"episode": "x", "task": "open"}]), encoding="utf-8")
+    tasks = [{"name": "bad", "file": "test_bad.json"}, {"name": "gone", "file": "{split}_gone.json"}]
+    path = write_suite(tmp_path, tasks=tasks, reference=[])
+    with pytest.raises(SuiteError) as caught:
+        load_suite(path)
+    text = "\n".join(caught.value.problems)
+    assert "task 'bad'" in text and "missing field 'scene'" in text
+    assert "task 'gone': no task file at" in text and "test_bad.json" in text  # lists what the folder has
+
+
+def test_unknown_plugin_in_optional_row_is_skipped_with_reason(tmp_path: Path) -> None:
+    rows: list[dict[str, Any]] = [{"name": "gt"}, {"name": "later", "detector": "not-yet-there", "optional": True}]
+    suite = load_suite(write_suite(tmp_path, rows=rows, reference=[]))
+    assert [r.name for r in suite.rows] == ["gt"]
+    assert suite.skipped[0].name == "later" and "'not-yet-there' is not registered" in suite.skipped[0].reason
+    # a malformed optional row is still an error: optional covers missing plug-ins only
+    rows[1]["epsilon"] = 7
+    with pytest.raises(SuiteError, match="epsilon"):
+        load_suite(write_suite(tmp_path, rows=[*rows[:1], {**rows[1], "detector": "gt"}], reference=[]))
+
+
+def test_overrides_and_filters(tmp_path: Path) -> None:
+    path = write_suite(tmp_path)
+    suite = load_suite(path, episodes=1, max_steps=7, rows=["gt", "random"], tasks=["objnav"])
+    assert [t.name for t in suite.tasks] == ["objnav"]
+    assert [r.name for r in suite.rows] == ["random", "gt"]
+    assert len(suite.episodes["objnav"]) == 1 and suite.episodes["objnav"][0].max_steps == 7
+    assert {e.task for e in suite.reference} == {"objnav"}
+    with pytest.raises(SuiteError, match="--rows names"):
+        load_suite(path, rows=["nope"])
+    with pytest.raises(SuiteError, match="split must be a plain name"):
+        load_suite(path, split="../x")
+    with pytest.raises(SuiteError, match="no shipped suite named 'nonesuch'"):
+        load_suite("nonesuch")
+
+
+def test_plugins_are_built_up_front(tmp_path: Path) -> None:
+    rows = [{"name": "gt"}, {"name": "bad-args", "detector": "noisy-gt", "detector_args": {"precsion": 0.5}},
+            {"name": "bad-values", "detector": "noisy-gt", "detector_args": {"precision": 3.0}}]
+    with pytest.raises(SuiteError) as caught:
+        load_suite(write_suite(tmp_path, rows=rows, reference=[]))
+    text = "\n".join(caught.value.problems)
+    assert "row 'bad-args'" in text and "precsion" in text
+    assert "row 'bad-values'" in text
+
+
+def test_reference_entries_are_checked(tmp_path: Path) -> None:
+    reference = [{"task": "open", "row": "ghost", "label": "x", "values": {"sucess": 0.5}},
+                 {"task": "nowhere", "label": "y", "values": {"spl": -1}}]
+    with pytest.raises(SuiteError) as caught:
+        load_suite(write_suite(tmp_path, reference=reference))
+    text = "\n".join(caught.value.problems)
+    assert "row 'ghost'" in text and "unknown metric 'sucess'" in text
+    assert "task 'nowhere'" in text and "spl must be a non-negative number" in text
+
+
+def test_fingerprint_follows_behaviour_not_labels(tmp_path: Path) -> None:
+    base = load_suite(write_suite(tmp_path)).jobs()
+    data = suite_data()
+    data["rows"][2]["label"] = "renamed"
+    relabelled = load_suite(write_suite(tmp_path, "b.json", rows=data["rows"])).jobs()
+    assert [j.fingerprint for j in base] == [j.fingerprint for j in relabelled]
+    data["rows"][1]["detector_args"] = {"seed": 7}
+    changed = load_suite(write_suite(tmp_path, "c.json", rows=data["rows"])).jobs()
+    differs = [a.key for a, b in zip(base, changed, strict=True) if a.fingerprint != b.fingerprint]
+    assert differs and all(k.startswith("noisy-gt/") for k in differs)
+    shorter = load_suite(write_suite(tmp_path), max_steps=3).jobs()
+    assert all(a.fingerprint != b.fingerprint for a, b in zip(base, shorter, strict=True))
