@@ -246,6 +246,7 @@ class _Episode:
         self.inspected: set[str] = set()
         self.failed_objects: Counter[str] = Counter()
         self.approach_misses: Counter[str] = Counter()
+        self.set_down_tried: set[str] = set()
 
     # ----------------------------------------------------------------- perception side
 
@@ -298,6 +299,10 @@ class _Episode:
             self.failed_objects[routine.target_id] += 1
 
     def _give_up(self, routine: _Routine, why: str) -> None:
+        if routine.primitive is not None and routine.primitive.kind is ActionKind.PUT and routine.step is not None:
+            # it may not fit there: blame the carried object first (set it down, try another instance),
+            # the receptacle only if that happens again
+            self.failed_objects[routine.step.args[0]] += 2
         if routine.target_id is not None:
             self.failed_objects[routine.target_id] += 1
         elif routine.step is None and routine.goal is not None:
@@ -395,6 +400,9 @@ class _Episode:
     def _replan(self, belief: Belief) -> bool:
         objects = {o.id: o.cls for o in self.relevant(belief)}
         self.need_plan = False
+        if belief.holding is not None and self.failed_objects[belief.holding] >= 2:
+            self.plan, self.plan_status, self.plan_message = [], "exploring", f"setting down {belief.holding} first"
+            return False
         if not objects or not self._types_present(objects):
             self.plan, self.plan_status, self.plan_message = [], "exploring", "goal objects not found yet"
             return False
@@ -424,6 +432,9 @@ class _Episode:
         return self.goal_types <= set(objects.values())
 
     def _next_routine(self, belief: Belief, observation: Observation) -> _Routine:
+        drop = self._set_down(belief, observation)
+        if drop is not None:
+            return drop
         if self.plan:
             return self._compile(self.plan[0], belief)
         inspect = self._receptacle_to_inspect(belief, observation, closed_only=True, within=4.0)
@@ -440,6 +451,25 @@ class _Episode:
                             queue=deque(self._look_around(observation)))
         label = f"explore: go to ({goal.x:.2f}, {goal.y:.2f})"
         return _Routine(label, None, "navigate", goal=goal)
+
+    def _set_down(self, belief: Belief, observation: Observation) -> _Routine | None:
+        """Put a carried object we gave up on onto the nearest free-standing receptacle, freeing the hand."""
+        held = belief.holding
+        if held is None or self.failed_objects[held] < 2:
+            return None
+        pose = observation.pose
+        places = [
+            o for o in self.confirmed(belief)
+            if o.cls in RECEPTACLE and o.cls not in OPENABLE and o.id != held and o.id not in self.set_down_tried
+        ]
+        if not places:
+            return None
+        place = min(places, key=lambda o: math.dist(o.position[:2], (pose.x, pose.y)))
+        routine = self._compile(PlanStep("put_on", (held, place.id)), belief)
+        routine.step = None  # not part of a plan
+        routine.label = f"set down {held} on {place.id}"
+        self.set_down_tried.add(place.id)
+        return routine
 
     def _look_around(self, observation: Observation) -> list[Action]:
         """A full turn at horizon 0, where tall furniture fits in the view, then back to the horizon we had."""
@@ -495,7 +525,7 @@ class _Episode:
         primitive = _PRIMITIVES.get(_base_name(name))
         if primitive is not None:
             return _Routine(label, step, "primitive", goal=goal, target_id=target.id,
-                            primitive=Action(primitive, target.position, target.id))
+                            primitive=Action(primitive, _aim(primitive, target), target.id))
         return _Routine(label, step, kind, goal=goal, target_id=target.id)
 
     def _routine_action(self, routine: _Routine, belief: Belief, observation: Observation) -> Action | None:
@@ -510,7 +540,7 @@ class _Episode:
                 if routine.goal is not None:
                     routine.goal = replace(routine.goal, x=obj.position[0], y=obj.position[1], face=obj.position)
                 if routine.primitive is not None:
-                    routine.primitive = Action(routine.primitive.kind, obj.position, obj.id)
+                    routine.primitive = Action(routine.primitive.kind, _aim(routine.primitive.kind, obj), obj.id)
             except KeyError:
                 return None
         if routine.goal is not None and not routine.faced:
@@ -538,6 +568,17 @@ _PRIMITIVES: dict[str, ActionKind] = {
     "open": ActionKind.OPEN,
     "close": ActionKind.CLOSE,
 }
+
+
+def _aim(kind: ActionKind, obj: ObjectBelief) -> tuple[float, float, float]:
+    """Where to point a manipulation. ``position`` lies on the visible face of an object; a Put there
+    would hit the drawer under a sink or the lower shelf of a table, so a Put aims at the top surface:
+    halfway from the seen face to the centre of the estimated box, a centimetre below its top."""
+    if kind is not ActionKind.PUT or obj.bounds is None:
+        return obj.position
+    (x0, y0, _), (x1, y1, z1) = obj.bounds
+    x, y, _ = obj.position
+    return ((x + (x0 + x1) / 2) / 2, (y + (y0 + y1) / 2) / 2, z1 - 0.01)
 
 
 def _negated_only_unary(goal: Goal) -> frozenset[str]:
