@@ -1,0 +1,144 @@
+"""``ogamus dataset extract|collect``, ``ogamus train`` and ``ogamus eval-perception``. Light at import."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+from pathlib import Path
+from typing import Any
+
+SPLITS = ("train", "val", "test")
+MODEL_KINDS = ("detector", "open", "on")
+
+
+def _help(parser: argparse.ArgumentParser) -> Any:
+    def show(args: argparse.Namespace) -> int:
+        parser.print_help()
+        return 2
+
+    return show
+
+
+def add_dataset_parser(sub: Any) -> None:
+    parser: argparse.ArgumentParser = sub.add_parser("dataset", help="training data: record episodes, extract samples")
+    parser.set_defaults(func=_help(parser))
+    commands = parser.add_subparsers(dest="dataset_command", metavar="DATASET_COMMAND")
+    ex = commands.add_parser("extract", help="detector/open/relation samples from recordings with /ground_truth")
+    ex.add_argument("recordings", nargs="+", type=Path, help=".mcap files or folders of them (one split)")
+    ex.add_argument("--out", type=Path, required=True, help="new dataset folder, e.g. datasets/learn/train")
+    ex.add_argument("--split", choices=SPLITS, default=None, help="refuse recordings of any other split")
+    ex.add_argument("--every", type=int, default=1, help="use every k-th frame (default 1)")
+    ex.add_argument("--json", action="store_true", help="print the dataset card as JSON")
+    ex.set_defaults(func=extract_command)
+    co = commands.add_parser("collect", help="record episodes of a split with GT perception, for extraction")
+    co.add_argument("--split", choices=SPLITS, required=True)
+    co.add_argument("--episodes", type=int, required=True, help="how many (taken in turn from on/open/close/objnav)")
+    co.add_argument("--out", type=Path, required=True, help="folder for the .mcap files")
+    co.add_argument("--max-steps", type=int, default=None, help="cap each episode's step budget")
+    co.add_argument("--tasks-dir", type=Path, default=Path("datasets/tasks"),
+                    help="task files (default datasets/tasks)")
+    co.add_argument("--json", action="store_true")
+    co.set_defaults(func=collect_command)
+
+
+def add_train_parser(sub: Any) -> None:
+    parser: argparse.ArgumentParser = sub.add_parser("train", help="train a learned model (detector, open, on)")
+    parser.add_argument("kind", choices=MODEL_KINDS)
+    parser.add_argument("--data", type=Path, required=True, help="folder holding train/ and val/ datasets")
+    parser.add_argument("--out", type=Path, required=True, help="weights file (.pt; a .json sidecar goes next to it)")
+    parser.add_argument("--epochs", type=int, default=30)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--batch-size", type=int, default=None, help="default 64 (detector 16)")
+    parser.add_argument("--lr", type=float, default=2e-3)
+    parser.add_argument("--patience", type=int, default=5, help="epochs without a better validation loss")
+    parser.add_argument("--width", type=int, default=16, help="model width (conv channels; MLP hidden / 8)")
+    parser.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
+    parser.add_argument("--json", action="store_true", help="print the sidecar metadata as JSON")
+    parser.set_defaults(func=train_command)
+
+
+def add_eval_perception_parser(sub: Any) -> None:
+    parser: argparse.ArgumentParser = sub.add_parser(
+        "eval-perception", help="precision/recall of every detector and predictor against ground truth")
+    parser.add_argument("--split", choices=SPLITS, default="test")
+    parser.add_argument("--recordings", type=Path, nargs="+", default=None,
+                        help="recordings of the split (default: record --episodes of it into a temp folder)")
+    parser.add_argument("--episodes", type=int, default=8, help="episodes to record when no --recordings")
+    parser.add_argument("--max-steps", type=int, default=60, help="step cap of the recorded episodes")
+    parser.add_argument("--every", type=int, default=1, help="evaluate every k-th frame")
+    parser.add_argument("--detector", action="append", default=None, help="only these detectors (repeatable)")
+    parser.add_argument("--predictor", action="append", default=None, help="only these predictors (repeatable)")
+    parser.add_argument("--json", action="store_true")
+    parser.set_defaults(func=eval_perception_command)
+
+
+def extract_command(args: argparse.Namespace) -> int:
+    from ogamus.learning.datasets import extract
+
+    card = extract(args.recordings, args.out, split=args.split, every=args.every, progress=not args.json)
+    if args.json:
+        print(json.dumps(card.to_dict(), indent=1))
+    else:
+        print(f"{args.out}: split {card.split}, seeds {card.seed_range[0]}-{card.seed_range[1]}, "
+              f"{len(card.sources)} recordings, {card.counts['frames']} frames, samples {card.counts['samples']}")
+    return 0
+
+
+def collect_command(args: argparse.Namespace) -> int:
+    from ogamus.learning.datasets import collect
+
+    files = collect(args.split, args.episodes, args.out, tasks_dir=args.tasks_dir, max_steps=args.max_steps,
+                    progress=not args.json)
+    if args.json:
+        print(json.dumps({"split": args.split, "out": str(args.out), "files": files}))
+    else:
+        print(f"recorded {len(files)} episode(s) of {args.split} into {args.out}")
+    return 0
+
+
+def train_command(args: argparse.Namespace) -> int:
+    from ogamus.learning.training import TrainConfig, train
+
+    batch = args.batch_size or (16 if args.kind == "detector" else 64)
+    config = TrainConfig(epochs=args.epochs, seed=args.seed, batch_size=batch, lr=args.lr, patience=args.patience,
+                         width=args.width, threads=args.threads, progress=not args.json)
+    meta = train(args.kind, args.data, args.out, config)
+    if args.json:
+        print(json.dumps({k: v for k, v in meta.items() if k != "history"}, indent=1))
+    else:
+        print(f"saved {args.out} (+ {args.out.with_suffix('.json').name}): best epoch {meta['fit']['best_epoch']}, "
+              f"val loss {meta['fit']['val_loss']:.4f}, {meta['fit']['train_seconds']} s; val {meta['val_metrics']}")
+    return 0
+
+
+def eval_perception_command(args: argparse.Namespace) -> int:
+    from ogamus.learning.datasets import recording_files
+    from ogamus.learning.evaluation import evaluate_perception
+
+    with tempfile.TemporaryDirectory(prefix="ogamus-eval-perception-") as tmp:
+        if args.recordings is None:
+            from ogamus.learning.datasets import collect
+
+            collect(args.split, args.episodes, Path(tmp), max_steps=args.max_steps, progress=not args.json)
+            files = recording_files([Path(tmp)])
+        else:
+            files = recording_files(args.recordings)
+            _check_split(files, args.split)
+        report = evaluate_perception(files, detectors=args.detector, predictors=args.predictor, every=args.every)
+    if args.json:
+        print(json.dumps({"split": args.split, **report.to_dict()}, indent=1))
+    else:
+        print(report.table())
+    return 0
+
+
+def _check_split(files: list[Path], split: str) -> None:
+    from ogamus.learning.datasets import DatasetError, split_of_seed
+    from recorder import EpisodeReader
+
+    wrong = [f"{f.name} (seed {s})" for f in files
+             if split_of_seed(s := EpisodeReader(f).info.spec.scene.seed) != split]
+    if wrong:
+        raise DatasetError(f"--split {split} but these recordings belong to another split: {', '.join(wrong[:10])}")
+

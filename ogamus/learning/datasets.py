@@ -1,0 +1,363 @@
+"""Training data from episode recordings with ``/ground_truth/*``: detector, ``open`` and relation samples.
+
+Layout of one dataset folder (one split, never mixed)::
+
+    DIR/card.json                 counts per class/label, split, seed range, source recordings, shards
+    DIR/detector-NNNNN.npz        images (F,H,W,3) uint8; boxes (M,4) int32; labels (M,) int32; frame (M,) int32
+    DIR/open-NNNNN.npz            crops (K,4,64,64) float16; geometry (K,G) float32; labels (K,) uint8 (1 open);
+                                  classes (K,) int32
+    DIR/relation-NNNNN.npz        features (P,D) float32; item, receptacle (P,) int32 (class index);
+                                  labels (P,) uint8 (0 none, 1 on, 2 inside)
+
+One shard per source recording. Class indices are positions in ``ogamus.core.classes.CLASSES``.
+The split of a recording comes from its scene seed (``SPLIT_SEEDS``, the ranges of the task sets):
+a dataset holds one split, and extraction refuses recordings of another one.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ogamus.core.classes import CLASSES, CONTAINER, OPENABLE, PICKUPABLE, RECEPTACLE
+from ogamus.core.errors import ConfigError
+from ogamus.core.types import Box, GroundTruth, Observation
+from ogamus.learning.features import (
+    CROP_CHANNELS,
+    CROP_SIZE,
+    FEATURE_VERSION,
+    OPEN_FEATURES,
+    RELATION_FEATURES,
+    open_crop,
+    open_features,
+    relation_features,
+)
+
+# = ogamus.sim.tasks.SPLIT_SEEDS (a test checks); copied so that learning does not import the simulator
+SPLIT_SEEDS: dict[str, tuple[int, int]] = {"train": (0, 999), "val": (1000, 1999), "test": (2000, 2999)}
+CARD_NAME = "card.json"
+CARD_FORMAT = 1
+KINDS: tuple[str, ...] = ("detector", "open", "relation")
+RELATION_LABELS: tuple[str, ...] = ("none", "on", "inside")
+MIN_PIXELS = 20
+CLASS_INDEX: dict[str, int] = {c: i for i, c in enumerate(CLASSES)}
+
+
+class DatasetError(ConfigError):
+    """A dataset that cannot be built or used: mixed splits, a missing card, a format mismatch."""
+
+
+def split_of_seed(seed: int) -> str:
+    for split, (lo, hi) in SPLIT_SEEDS.items():
+        if lo <= seed <= hi:
+            return split
+    ranges = ", ".join(f"{s} {lo}-{hi}" for s, (lo, hi) in SPLIT_SEEDS.items())
+    raise DatasetError(f"scene seed {seed} lies in no split ({ranges})")
+
+
+# --------------------------------------------------------------------------- samples of one frame
+
+
+@dataclass
+class FrameSamples:
+    boxes: list[Box] = field(default_factory=list)
+    labels: list[int] = field(default_factory=list)
+    crops: list[NDArray[np.float32]] = field(default_factory=list)
+    open_labels: list[int] = field(default_factory=list)
+    open_classes: list[int] = field(default_factory=list)
+    open_geometry: list[NDArray[np.float32]] = field(default_factory=list)
+    features: list[NDArray[np.float32]] = field(default_factory=list)
+    items: list[int] = field(default_factory=list)
+    receptacles: list[int] = field(default_factory=list)
+    relation_labels: list[int] = field(default_factory=list)
+
+
+def frame_samples(observation: Observation, min_pixels: int = MIN_PIXELS) -> FrameSamples:
+    """Every sample one frame gives: GT boxes (objects >= ``min_pixels``), openable crops, object pairs."""
+    gt = observation.ground_truth
+    if gt is None:
+        raise DatasetError(f"step {observation.step} has no ground truth; record with /ground_truth topics")
+    out = FrameSamples()
+    visible = [(o, box) for o, box in _visible(gt, min_pixels) if o.type in CLASS_INDEX]
+    true_open = {a.args[0] for a in gt.atoms if a.predicate == "open" and len(a.args) == 1}
+    relations = {(a.args[0], a.args[1]): a.predicate for a in gt.atoms
+                 if a.predicate in ("on", "inside") and len(a.args) == 2}
+    for obj, box in visible:
+        out.boxes.append(box)
+        out.labels.append(CLASS_INDEX[obj.type])
+        if obj.type in OPENABLE:
+            out.crops.append(open_crop(observation.rgb, observation.depth, box))
+            out.open_labels.append(1 if obj.id in true_open else 0)
+            out.open_classes.append(CLASS_INDEX[obj.type])
+            out.open_geometry.append(open_features(observation.depth, box, observation.intrinsics, observation.pose))
+    for item, item_box in visible:
+        if item.type not in PICKUPABLE or item.held:
+            continue
+        for rec, rec_box in visible:
+            if rec.id == item.id or rec.type not in RECEPTACLE:
+                continue
+            relation = relations.get((item.id, rec.id))
+            label = RELATION_LABELS.index(relation) if relation is not None else 0
+            if label == 2 and rec.type not in CONTAINER:
+                label = 1
+            out.features.append(relation_features(observation.depth, item_box, rec_box, observation.intrinsics,
+                                                  observation.pose))
+            out.items.append(CLASS_INDEX[item.type])
+            out.receptacles.append(CLASS_INDEX[rec.type])
+            out.relation_labels.append(label)
+    return out
+
+
+def _visible(gt: GroundTruth, min_pixels: int) -> list[tuple[Any, Box]]:
+    from ogamus.perception.detectors import ground_truth_boxes
+
+    return [(b.object, b.bbox) for b in ground_truth_boxes(gt, min_pixels)]
+
+
+# --------------------------------------------------------------------------- extraction
+
+
+@dataclass(frozen=True)
+class DatasetCard:
+    split: str
+    seed_range: tuple[int, int]
+    sources: tuple[dict[str, Any], ...]  # {file, episode, layout, seed, frames}
+    shards: dict[str, tuple[str, ...]]  # kind -> shard file names
+    counts: dict[str, Any]
+    input_spec: dict[str, Any]
+    classes: tuple[str, ...] = CLASSES
+    format: int = CARD_FORMAT
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"format": self.format, "split": self.split, "seed_range": list(self.seed_range),
+                "classes": list(self.classes), "input_spec": self.input_spec, "counts": self.counts,
+                "shards": {k: list(v) for k, v in self.shards.items()}, "sources": list(self.sources)}
+
+    @staticmethod
+    def from_dict(d: dict[str, Any], where: str = "<card>") -> DatasetCard:
+        if d.get("format") != CARD_FORMAT:
+            raise DatasetError(f"{where}: dataset format {d.get('format')!r}, this code reads {CARD_FORMAT}")
+        lo, hi = d["seed_range"]
+        return DatasetCard(split=str(d["split"]), seed_range=(int(lo), int(hi)), sources=tuple(d["sources"]),
+                           shards={k: tuple(v) for k, v in d["shards"].items()}, counts=dict(d["counts"]),
+                           input_spec=dict(d["input_spec"]), classes=tuple(d["classes"]), format=int(d["format"]))
+
+
+def input_spec() -> dict[str, Any]:
+    return {"crop_size": CROP_SIZE, "crop_channels": CROP_CHANNELS, "open_features": OPEN_FEATURES,
+            "relation_features": RELATION_FEATURES,
+            "feature_version": FEATURE_VERSION, "min_pixels": MIN_PIXELS}
+
+
+def recording_files(paths: Iterable[Path]) -> list[Path]:
+    """``.mcap`` files given directly or found (sorted) in the given folders."""
+    files: list[Path] = []
+    for p in paths:
+        if p.is_dir():
+            files.extend(sorted(p.glob("*.mcap")))
+        elif p.is_file():
+            files.append(p)
+        else:
+            raise DatasetError(f"no recording or folder at {p}")
+    if not files:
+        raise DatasetError(f"no .mcap recordings in {[str(p) for p in paths]}")
+    return files
+
+
+def extract(recordings: Sequence[Path], out: Path, *, split: str | None = None, every: int = 1,
+            progress: bool = True, min_pixels: int = MIN_PIXELS) -> DatasetCard:
+    """Build the dataset folder ``out`` from ``recordings`` (files or folders), all of one split."""
+    from tqdm import tqdm
+
+    from recorder import EpisodeReader
+
+    if every < 1:
+        raise DatasetError(f"every must be >= 1, got {every}")
+    if split is not None and split not in SPLIT_SEEDS:
+        raise DatasetError(f"split must be one of {sorted(SPLIT_SEEDS)}, got {split!r}")
+    files = recording_files(recordings)
+    readers = [EpisodeReader(f) for f in files]
+    splits = {f: split_of_seed(r.info.spec.scene.seed) for f, r in zip(files, readers, strict=True)}
+    found = sorted(set(splits.values()))
+    wanted = split or found[0]
+    strangers = [f"{f.name} ({s}, seed {r.info.spec.scene.seed})"
+                 for (f, s), r in zip(splits.items(), readers, strict=True) if s != wanted]
+    if strangers:
+        raise DatasetError(
+            f"a dataset holds one split; {wanted!r} wanted (seeds {SPLIT_SEEDS[wanted][0]}-{SPLIT_SEEDS[wanted][1]}) "
+            f"but these recordings belong to another: {', '.join(strangers[:10])}"
+        )
+    if (out / CARD_NAME).exists():
+        raise DatasetError(f"{out} already holds a dataset ({CARD_NAME}); choose a new folder")
+    out.mkdir(parents=True, exist_ok=True)
+    shards: dict[str, list[str]] = {k: [] for k in KINDS}
+    counts: dict[str, Counter[str]] = {"detector": Counter(), "open": Counter(), "relation": Counter()}
+    frames_total = 0
+    sources: list[dict[str, Any]] = []
+    seeds: list[int] = []
+    total_steps = sum(len(r) for r in readers)
+    with tqdm(total=total_steps, disable=not progress, unit="frame", desc="extract") as bar:
+        for n, (path, reader) in enumerate(zip(files, readers, strict=True)):
+            acc = _Accumulator()
+            frames = 0
+            for k, record in enumerate(reader):
+                bar.update(1)
+                if k % every:
+                    continue
+                if record.observation.ground_truth is None:
+                    raise DatasetError(f"{path}: step {record.step} has no /ground_truth; cannot label it")
+                acc.add(record.observation, frame_samples(record.observation, min_pixels))
+                frames += 1
+            for kind, name in acc.save(out, n).items():
+                shards[kind].append(name)
+            acc.count(counts)
+            frames_total += frames
+            spec = reader.info.spec
+            sources.append({"file": path.name, "episode": spec.episode, "layout": spec.scene.layout,
+                            "seed": spec.scene.seed, "frames": frames})
+            seeds.append(spec.scene.seed)
+    card = DatasetCard(
+        split=wanted, seed_range=(min(seeds), max(seeds)), sources=tuple(sources),
+        shards={k: tuple(v) for k, v in shards.items()},
+        counts={"frames": frames_total, **{k: dict(sorted(c.items())) for k, c in counts.items()},
+                "samples": {k: sum(c.values()) for k, c in counts.items()}},
+        input_spec=input_spec(),
+    )
+    (out / CARD_NAME).write_text(json.dumps(card.to_dict(), indent=1) + "\n")
+    return card
+
+
+class _Accumulator:
+    def __init__(self) -> None:
+        self.images: list[NDArray[np.uint8]] = []
+        self.samples: list[FrameSamples] = []
+
+    def add(self, observation: Observation, samples: FrameSamples) -> None:
+        self.images.append(np.asarray(observation.rgb, dtype=np.uint8))
+        self.samples.append(samples)
+
+    def save(self, out: Path, index: int) -> dict[str, str]:
+        names: dict[str, str] = {}
+        if not self.samples:
+            return names
+        s = self.samples
+        frame = np.concatenate([np.full(len(x.boxes), i, dtype=np.int32) for i, x in enumerate(s)])
+        names["detector"] = _save(out, f"detector-{index:05d}.npz", images=np.stack(self.images),
+                                  boxes=np.asarray([b for x in s for b in x.boxes], dtype=np.int32).reshape(-1, 4),
+                                  labels=np.asarray([v for x in s for v in x.labels], dtype=np.int32), frame=frame)
+        crops = [c for x in s for c in x.crops]
+        names["open"] = _save(
+            out, f"open-{index:05d}.npz",
+            crops=(np.stack(crops) if crops else np.zeros((0, CROP_CHANNELS, CROP_SIZE, CROP_SIZE))).astype(np.float16),
+            labels=np.asarray([v for x in s for v in x.open_labels], dtype=np.uint8),
+            classes=np.asarray([v for x in s for v in x.open_classes], dtype=np.int32),
+            geometry=np.asarray([v for x in s for v in x.open_geometry], dtype=np.float32).reshape(-1, OPEN_FEATURES))
+        feats = [f for x in s for f in x.features]
+        names["relation"] = _save(
+            out, f"relation-{index:05d}.npz",
+            features=np.stack(feats) if feats else np.zeros((0, RELATION_FEATURES), dtype=np.float32),
+            item=np.asarray([v for x in s for v in x.items], dtype=np.int32),
+            receptacle=np.asarray([v for x in s for v in x.receptacles], dtype=np.int32),
+            labels=np.asarray([v for x in s for v in x.relation_labels], dtype=np.uint8))
+        return names
+
+    def count(self, counts: dict[str, Counter[str]]) -> None:
+        for x in self.samples:
+            counts["detector"].update(CLASSES[v] for v in x.labels)
+            counts["open"].update(f"{CLASSES[c]}:{'open' if v else 'closed'}"
+                                  for c, v in zip(x.open_classes, x.open_labels, strict=True))
+            counts["relation"].update(RELATION_LABELS[v] for v in x.relation_labels)
+
+
+def _save(out: Path, name: str, **arrays: NDArray[Any]) -> str:
+    np.savez_compressed(out / name, **arrays)  # type: ignore[arg-type]
+    return name
+
+
+# --------------------------------------------------------------------------- reading back
+
+
+def read_card(folder: Path) -> DatasetCard:
+    path = folder / CARD_NAME
+    if not path.is_file():
+        raise DatasetError(f"{folder} is not a dataset: no {CARD_NAME} (build one with 'ogamus dataset extract')")
+    card = DatasetCard.from_dict(json.loads(path.read_text()), str(path))
+    if card.classes != CLASSES:
+        raise DatasetError(f"{path}: built for {len(card.classes)} classes that differ from ours ({len(CLASSES)})")
+    if card.input_spec != input_spec():
+        raise DatasetError(f"{path}: input spec {card.input_spec} differs from this code's {input_spec()}; re-extract")
+    return card
+
+
+def load_arrays(folder: Path, kind: str, expected_split: str | None = None) -> dict[str, NDArray[Any]]:
+    """All shards of ``kind`` concatenated (detector boxes get their ``frame`` index shifted)."""
+    if kind not in KINDS:
+        raise DatasetError(f"kind must be one of {KINDS}, got {kind!r}")
+    card = read_card(folder)
+    if expected_split is not None and card.split != expected_split:
+        raise DatasetError(f"{folder} holds the {card.split!r} split, expected {expected_split!r}")
+    parts: dict[str, list[NDArray[Any]]] = {}
+    offset = 0
+    for name in card.shards[kind]:
+        with np.load(folder / name) as data:
+            arrays = {k: data[k] for k in data.files}
+        if kind == "detector":
+            arrays["frame"] = arrays["frame"] + offset
+            offset += len(arrays["images"])
+        for k, v in arrays.items():
+            parts.setdefault(k, []).append(v)
+    if not parts:
+        raise DatasetError(f"{folder} has no {kind} samples")
+    return {k: np.concatenate(v) for k, v in parts.items()}
+
+
+def split_folders(data: Path) -> Iterator[tuple[str, Path]]:
+    """``(split, folder)`` for the ``train``/``val``/``test`` sub-datasets of ``data`` that exist."""
+    for split in SPLIT_SEEDS:
+        if (data / split / CARD_NAME).is_file():
+            yield split, data / split
+
+
+# --------------------------------------------------------------------------- collecting recordings
+
+TASKS: tuple[str, ...] = ("on", "open", "close", "objnav")
+
+
+def collection_specs(split: str, episodes: int, tasks_dir: Path, max_steps: int | None = None) -> list[Any]:
+    """The first ``episodes`` episodes of ``split``, taken in turn from each task file (on, open, close, objnav)."""
+    from dataclasses import replace
+
+    from ogamus.sim.tasks import load_tasks
+
+    if split not in SPLIT_SEEDS:
+        raise DatasetError(f"split must be one of {sorted(SPLIT_SEEDS)}, got {split!r}")
+    if episodes < 1:
+        raise DatasetError(f"episodes must be >= 1, got {episodes}")
+    if max_steps is not None and max_steps < 1:
+        raise DatasetError(f"max_steps must be >= 1, got {max_steps}")
+    per_task = [load_tasks(tasks_dir / f"{split}_{task}.json") for task in TASKS]
+    chosen: list[Any] = []
+    for k in range(max(len(t) for t in per_task)):
+        for specs in per_task:
+            if k < len(specs) and len(chosen) < episodes:
+                spec = specs[k]
+                chosen.append(spec if max_steps is None else replace(spec, max_steps=min(max_steps, spec.max_steps)))
+    return chosen
+
+
+def collect(split: str, episodes: int, out: Path, *, tasks_dir: Path = Path("datasets/tasks"),
+            max_steps: int | None = None, progress: bool = True) -> list[str]:
+    """Record ``episodes`` episodes of ``split`` with GT perception into ``out``; returns the file names."""
+    from ogamus.agent.agent import AgentConfig
+    from ogamus.eval.episodes import run_episodes
+
+    specs = collection_specs(split, episodes, tasks_dir, max_steps)
+    report = run_episodes(specs, AgentConfig(), record=out, progress=progress)
+    return list(report.files)

@@ -1,0 +1,171 @@
+"""``eval-perception``: every detector and every predictor's ``open``/``on``/``inside`` against ground truth.
+
+Detectors: object-level precision/recall at IoU 0.5 (``ogamus.perception.metrics``) over every frame.
+Predictors: each recording is re-perceived with the ``gt`` detector and the predictor under test; at
+every frame the predictor's answer is compared with the ground-truth atoms over the belief objects
+seen in that frame and matched to a GT object (``match_ground_truth``). An atom counts as predicted
+when its probability is >= ``threshold`` (0.5). Atoms over objects not all seen now are left out on
+both sides, so predictors that remember or guess beyond the frame are judged on the same atoms.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ogamus.belief.predictors import PREDICTORS, PredicatePredictor, match_ground_truth
+from ogamus.core.errors import ConfigError, PluginError
+from ogamus.core.types import Atom, Belief, ObjectBelief, Observation
+from ogamus.perception.detectors import DETECTORS
+from ogamus.perception.metrics import DetectionCounts, match_detections
+
+PREDICATES: tuple[str, ...] = ("open", "on", "inside")
+
+
+@dataclass
+class AtomCounts:
+    true_positives: int = 0
+    predicted: int = 0
+    truth: int = 0
+
+    def add(self, predicted: set[Atom], truth: set[Atom]) -> None:
+        self.true_positives += len(predicted & truth)
+        self.predicted += len(predicted)
+        self.truth += len(truth)
+
+    def to_dict(self) -> dict[str, float]:
+        return {"precision": self.true_positives / self.predicted if self.predicted else 1.0,
+                "recall": self.true_positives / self.truth if self.truth else 1.0,
+                "true_positives": self.true_positives, "predicted": self.predicted, "truth": self.truth}
+
+
+class _Capture:
+    """Wraps a predictor and keeps its latest answer (the pipeline only returns the thresholded belief)."""
+
+    def __init__(self, inner: PredicatePredictor) -> None:
+        self.inner = inner
+        self.last: dict[Atom, float] = {}
+        self.requires_ground_truth = inner.requires_ground_truth
+
+    def predict(self, observation: Observation, belief: Belief, objects: Sequence[ObjectBelief]) -> dict[Atom, float]:
+        self.last = self.inner.predict(observation, belief, objects)
+        return self.last
+
+
+@dataclass
+class PerceptionReport:
+    frames: int = 0
+    recordings: list[str] = field(default_factory=list)
+    detectors: dict[str, dict[str, Any]] = field(default_factory=dict)
+    predictors: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"frames": self.frames, "recordings": self.recordings, "detectors": self.detectors,
+                "predictors": self.predictors}
+
+    def table(self) -> str:
+        rows = [f"{self.frames} frames from {len(self.recordings)} recording(s)", "",
+                f"{'detector':<12} {'P@0.5':>7} {'R@0.5':>7} {'dets':>7} {'gt':>7}"]
+        for name, d in self.detectors.items():
+            if "error" in d:
+                rows.append(f"{name:<12} unavailable: {d['error']}")
+            else:
+                rows.append(f"{name:<12} {d['precision']:>7.3f} {d['recall']:>7.3f} {d['detections']:>7} "
+                            f"{d['ground_truth']:>7}")
+        rows += ["", f"{'predictor':<12} " + " ".join(f"{p + ' P':>9} {p + ' R':>9} {'n':>6}" for p in PREDICATES)]
+        for name, d in self.predictors.items():
+            if "error" in d:
+                rows.append(f"{name:<12} unavailable: {d['error']}")
+            else:
+                rows.append(f"{name:<12} " + " ".join(
+                    f"{d[p]['precision']:>9.3f} {d[p]['recall']:>9.3f} {d[p]['truth']:>6}" for p in PREDICATES))
+        return "\n".join(rows)
+
+
+def _frames(files: Sequence[Path], every: int) -> list[list[Observation]]:
+    from recorder import EpisodeReader
+
+    episodes = []
+    for path in files:
+        obs = [r.observation for k, r in enumerate(EpisodeReader(path)) if k % every == 0]
+        missing = [o.step for o in obs if o.ground_truth is None]
+        if missing:
+            raise PluginError(f"{path}: steps {missing[:5]} have no /ground_truth; cannot evaluate against it")
+        episodes.append(obs)
+    return episodes
+
+
+def _create(registry: Any, name: str, args: Mapping[str, Any]) -> tuple[Any, str | None]:
+    """The plug-in, or the reason it cannot be built (missing or mismatched weights) for the report."""
+    try:
+        return registry.create(name, **args), None
+    except ConfigError as exc:
+        return None, str(exc)
+
+
+def evaluate_detectors(episodes: Sequence[Sequence[Observation]], names: Sequence[str],
+                       args: Mapping[str, Mapping[str, Any]] | None = None) -> dict[str, dict[str, Any]]:
+    from ogamus.perception.detectors import ground_truth_boxes
+
+    out: dict[str, dict[str, Any]] = {}
+    for name in names:
+        detector, error = _create(DETECTORS, name, (args or {}).get(name, {}))
+        if detector is None:
+            out[name] = {"error": error}
+            continue
+        total = DetectionCounts()
+        for frames in episodes:
+            for obs in frames:
+                assert obs.ground_truth is not None  # checked by _frames
+                truth = [(b.object.type, b.bbox) for b in ground_truth_boxes(obs.ground_truth)]
+                total = total + match_detections(detector.detect(obs), truth)
+        out[name] = {"precision": total.precision, "recall": total.recall, "detections": total.detections,
+                     "ground_truth": total.ground_truth, "true_positives": total.true_positives}
+    return out
+
+
+def evaluate_predictors(episodes: Sequence[Sequence[Observation]], names: Sequence[str], threshold: float = 0.5,
+                        args: Mapping[str, Mapping[str, Any]] | None = None) -> dict[str, dict[str, Any]]:
+    from ogamus.perception.pipeline import PerceptionPipeline
+
+    out: dict[str, dict[str, Any]] = {}
+    for name in names:
+        predictor, error = _create(PREDICTORS, name, (args or {}).get(name, {}))
+        if predictor is None:
+            out[name] = {"error": error}
+            continue
+        capture = _Capture(predictor)
+        pipeline = PerceptionPipeline(DETECTORS.create("gt"), capture)
+        counts = {p: AtomCounts() for p in PREDICATES}
+        for frames in episodes:
+            belief = Belief()
+            for obs in frames:
+                belief = pipeline.step(obs, belief)
+                assert obs.ground_truth is not None
+                matched = match_ground_truth(belief.objects, obs.ground_truth)
+                seen = {o.id for o in belief.objects if o.seen_now and o.id in matched}
+                to_belief = {g: b for b, g in matched.items() if b in seen}
+                truth = {Atom(a.predicate, tuple(to_belief[x] for x in a.args)) for a in obs.ground_truth.atoms
+                         if a.predicate in PREDICATES and a.args and all(x in to_belief for x in a.args)}
+                predicted = {a for a, p in capture.last.items() if a.predicate in PREDICATES and p >= threshold
+                             and a.args and all(x in seen for x in a.args)}
+                for p in PREDICATES:
+                    counts[p].add({a for a in predicted if a.predicate == p}, {a for a in truth if a.predicate == p})
+        out[name] = {p: c.to_dict() for p, c in counts.items()}
+    return out
+
+
+def evaluate_perception(files: Sequence[Path], *, detectors: Sequence[str] | None = None,
+                        predictors: Sequence[str] | None = None, every: int = 1,
+                        detector_args: Mapping[str, Mapping[str, Any]] | None = None,
+                        predictor_args: Mapping[str, Mapping[str, Any]] | None = None) -> PerceptionReport:
+    """Both tables over ``files``; ``*_args`` give a plug-in's config by name (e.g. weights of ``learned``)."""
+    if every < 1:
+        raise ConfigError(f"every must be >= 1, got {every}")
+    episodes = _frames(files, every)
+    report = PerceptionReport(frames=sum(len(e) for e in episodes), recordings=[p.name for p in files])
+    report.detectors = evaluate_detectors(episodes, list(detectors or DETECTORS.names()), detector_args)
+    report.predictors = evaluate_predictors(episodes, list(predictors or PREDICTORS.names()), args=predictor_args)
+    return report

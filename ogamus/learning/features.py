@@ -1,0 +1,129 @@
+"""Model inputs computed from one frame and 2-D boxes: numpy only, shared by extraction and inference.
+
+The same functions build the training samples (from ground-truth boxes) and the learned plug-ins'
+inputs (from belief boxes or detections), so a model never sees features computed two ways.
+
+* ``open_crop``: the box with a 10 % margin, resized to ``CROP_SIZE`` x ``CROP_SIZE``, as 4 channels:
+  RGB in [0, 1] and depth relative to the crop's median depth (metres, clipped to +-1).
+* ``open_features``: the box's normalised size, depth percentiles and 3-D extent (as below).
+* ``relation_features``: ``RELATION_FEATURES`` numbers for an (item, receptacle) pair: normalised box
+  coordinates, depth percentiles inside each box, the height range and horizontal centre of each box's
+  back-projected pixels in the map frame, and pair terms (overlap, height gap, horizontal distance).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ogamus.core.types import Box, Intrinsics, Pose
+
+CROP_SIZE = 64
+CROP_CHANNELS = 4
+CROP_MARGIN = 0.1
+FEATURE_VERSION = 2
+_BOX_FEATURES = 15
+OPEN_FEATURES = _BOX_FEATURES - 4  # without the box position: where it sits in the image says nothing of open
+RELATION_FEATURES = 2 * _BOX_FEATURES + 8
+DEPTH_SCALE = 5.0  # metres; divides depths and heights to keep features near [-1, 1]
+
+
+def _resize_indices(start: int, stop: int, size: int) -> NDArray[np.int64]:
+    """``size`` sample positions spread over ``[start, stop)`` (pixel centres, nearest neighbour)."""
+    positions = start + (np.arange(size) + 0.5) * (stop - start) / size
+    return np.clip(np.floor(positions).astype(np.int64), start, max(start, stop - 1))
+
+
+def expand_box(box: Box, margin: float, width: int, height: int) -> Box:
+    x0, y0, x1, y1 = box
+    mx, my = round((x1 - x0) * margin), round((y1 - y0) * margin)
+    nx0, ny0 = max(0, x0 - mx), max(0, y0 - my)
+    nx1, ny1 = min(width, x1 + mx), min(height, y1 + my)
+    return (nx0, ny0, max(nx1, nx0 + 1), max(ny1, ny0 + 1))
+
+
+def crop_resize(image: NDArray[np.generic], box: Box, size: int) -> NDArray[np.generic]:
+    """Nearest-neighbour resize of ``image[y0:y1, x0:x1]`` to ``size`` x ``size`` (works for any dtype)."""
+    x0, y0, x1, y1 = box
+    rows = _resize_indices(y0, y1, size)
+    cols = _resize_indices(x0, x1, size)
+    return image[rows[:, None], cols[None, :]]
+
+
+def open_crop(rgb: NDArray[np.uint8], depth: NDArray[np.float32], box: Box) -> NDArray[np.float32]:
+    """The ``CROP_CHANNELS`` x ``CROP_SIZE`` x ``CROP_SIZE`` input of the ``open`` classifier."""
+    h, w = depth.shape
+    region = expand_box(box, CROP_MARGIN, w, h)
+    colour = crop_resize(rgb, region, CROP_SIZE).astype(np.float32) / 255.0
+    d = crop_resize(depth, region, CROP_SIZE).astype(np.float32)
+    valid = d > 0
+    median = float(np.median(d[valid])) if valid.any() else 0.0
+    relative = np.where(valid, np.clip(d - median, -1.0, 1.0), 0.0).astype(np.float32)
+    return np.concatenate([colour.transpose(2, 0, 1), relative[None]], axis=0)
+
+
+def open_features(depth: NDArray[np.float32], box: Box, intrinsics: Intrinsics, pose: Pose) -> NDArray[np.float32]:
+    """``OPEN_FEATURES`` floats of the box's shape and 3-D extent (an open door widens and deepens it)."""
+    return np.asarray(_box_features(depth, box, intrinsics, pose)[0][4:], dtype=np.float32)
+
+
+def _box_points(depth: NDArray[np.float32], box: Box, intrinsics: Intrinsics, pose: Pose,
+                stride: int = 2) -> NDArray[np.float64]:
+    """Map-frame points of the valid depth pixels in ``box`` (every ``stride``-th row and column)."""
+    x0, y0, x1, y1 = box
+    vs, us = np.mgrid[y0:y1:stride, x0:x1:stride]
+    d = depth[vs, us].astype(np.float64)
+    keep = d > 0
+    if not keep.any():
+        return np.zeros((0, 3))
+    us, vs, d = us[keep], vs[keep], d[keep]
+    cam = np.stack([(us + 0.5 - intrinsics.cx) / intrinsics.fx * d, (vs + 0.5 - intrinsics.cy) / intrinsics.fy * d,
+                    d], axis=1)
+    rel = cam @ pose.rotation().T  # relative to the camera position, map axes
+    return np.asarray(rel, dtype=np.float64)
+
+
+def _box_features(depth: NDArray[np.float32], box: Box, intrinsics: Intrinsics,
+                  pose: Pose) -> tuple[list[float], NDArray[np.float64]]:
+    w, h = intrinsics.width, intrinsics.height
+    x0, y0, x1, y1 = box
+    area = max(1, (x1 - x0) * (y1 - y0))
+    values = depth[y0:y1, x0:x1]
+    valid = values[values > 0]
+    if valid.size:
+        d10, d50, d90 = (float(v) / DEPTH_SCALE for v in np.percentile(valid, [10, 50, 90]))
+    else:
+        d10 = d50 = d90 = 0.0
+    points = _box_points(depth, box, intrinsics, pose)
+    if len(points):
+        z10, z50, z90 = (float(v) / DEPTH_SCALE for v in np.percentile(points[:, 2], [10, 50, 90]))
+        cx, cy = (float(v) / DEPTH_SCALE for v in np.median(points[:, :2], axis=0))
+        spread = float(np.hypot(*(np.percentile(points[:, :2], 90, axis=0)
+                                  - np.percentile(points[:, :2], 10, axis=0)))) / DEPTH_SCALE
+    else:
+        z10 = z50 = z90 = cx = cy = spread = 0.0
+    feats = [x0 / w, y0 / h, x1 / w, y1 / h, (x1 - x0) / w, (y1 - y0) / h, math.log(area / (w * h)) / 10.0,
+             d10, d50, d90, valid.size / area, z10, z50, z90, spread]
+    return feats, np.array([cx, cy, z10, z90])
+
+
+def relation_features(depth: NDArray[np.float32], item: Box, receptacle: Box, intrinsics: Intrinsics,
+                      pose: Pose) -> NDArray[np.float32]:
+    """``RELATION_FEATURES`` floats describing whether ``item`` may be on / inside ``receptacle``."""
+    fa, ga = _box_features(depth, item, intrinsics, pose)
+    fr, gr = _box_features(depth, receptacle, intrinsics, pose)
+    ax0, ay0, ax1, ay1 = item
+    rx0, ry0, rx1, ry1 = receptacle
+    iw = max(0, min(ax1, rx1) - max(ax0, rx0))
+    ih = max(0, min(ay1, ry1) - max(ay0, ry0))
+    inter = iw * ih
+    area_a = max(1, (ax1 - ax0) * (ay1 - ay0))
+    area_r = max(1, (rx1 - rx0) * (ry1 - ry0))
+    pair = [inter / area_a, inter / area_r, inter / (area_a + area_r - inter),
+            float(ga[2] - gr[3]),  # item bottom minus receptacle top
+            float(ga[3] - gr[3]),  # item top minus receptacle top
+            float(np.hypot(ga[0] - gr[0], ga[1] - gr[1])),
+            (ay1 - ry1) / intrinsics.height, pose.horizon / 60.0]
+    return np.asarray([*fa, *fr, *pair], dtype=np.float32)

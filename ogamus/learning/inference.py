@@ -1,0 +1,149 @@
+"""The learned plug-ins: predicate predictor ``learned`` and detector ``learned`` (torch imported here).
+
+Built by the factories in ``ogamus.learning.plugins``, which import this module only when called.
+
+* ``LearnedPredictor``: ``open`` from the crop classifier for every seen openable, ``on``/``inside``
+  from the relation MLP for every (pickupable, receptacle) pair seen now, and ``close_to``/``viewing``
+  from the ``geometric`` predictor. With ``one_support`` (default) each item keeps one support, as in
+  ``geometric``: its candidates are ranked and scaled by the chance that none ranked above holds.
+* ``LearnedDetector``: the CenterNet-style model on the frame resized to 224 x 224.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from ogamus.belief.predictors import GeometricPredictor, believed_atoms
+from ogamus.belief.vocabulary import CLOSE_TO, INSIDE, ON, OPEN, VIEWING
+from ogamus.core.classes import CLASSES, CONTAINER, OPENABLE, PICKUPABLE, RECEPTACLE
+from ogamus.core.errors import ConfigError
+from ogamus.core.types import Atom, Belief, Detection, ObjectBelief, Observation
+from ogamus.learning.features import open_crop, open_features, relation_features
+from ogamus.learning.models import DETECTOR_INPUT, decode_detections
+from ogamus.perception.detectors import detection_sort_key
+
+CLASS_INDEX = {c: i for i, c in enumerate(CLASSES)}
+
+
+def _check_probability(name: str, value: float) -> None:
+    if not 0.0 <= value <= 1.0:
+        raise ConfigError(f"{name} must be in [0, 1], got {value}")
+
+
+class LearnedPredictor:
+    requires_ground_truth = False
+
+    def __init__(self, open_model: nn.Module, relation_model: nn.Module, geometric: GeometricPredictor,
+                 report_floor: float = 0.05, one_support: bool = True) -> None:
+        _check_probability("report_floor", report_floor)
+        self.one_support = one_support
+        self.open_model = open_model
+        self.relation_model = relation_model
+        self.geometric = geometric
+        self.report_floor = report_floor
+
+    @torch.no_grad()
+    def predict(self, observation: Observation, belief: Belief, objects: Sequence[ObjectBelief]) -> dict[Atom, float]:
+        base = self.geometric.predict(observation, belief, objects)
+        out = {a: p for a, p in base.items() if a.predicate in (CLOSE_TO, VIEWING)}
+        visible = [o for o in objects if o.seen_now and o.bbox is not None and o.cls in CLASS_INDEX
+                   and _nonempty(o.bbox)]
+        out.update(self._open(observation, visible))
+        out.update(self._relations(observation, belief, visible))
+        return out
+
+    def _open(self, observation: Observation, visible: Sequence[ObjectBelief]) -> dict[Atom, float]:
+        openables = [o for o in visible if o.cls in OPENABLE]
+        if not openables:
+            return {}
+        crops = np.stack([open_crop(observation.rgb, observation.depth, o.bbox) for o in openables])  # type: ignore[arg-type]
+        geometry = np.stack([open_features(observation.depth, o.bbox, observation.intrinsics, observation.pose)  # type: ignore[arg-type]
+                             for o in openables])
+        classes = torch.tensor([CLASS_INDEX[o.cls] for o in openables])
+        p = torch.sigmoid(self.open_model(torch.from_numpy(crops), torch.from_numpy(geometry), classes)).tolist()
+        return {Atom(OPEN, (o.id,)): float(v) for o, v in zip(openables, p, strict=True)}
+
+    def _relations(self, observation: Observation, belief: Belief,
+                   visible: Sequence[ObjectBelief]) -> dict[Atom, float]:
+        items = [o for o in visible if o.cls in PICKUPABLE and o.id != belief.holding]
+        receptacles = [o for o in visible if o.cls in RECEPTACLE]
+        pairs = [(a, r) for a in items for r in receptacles if a.id != r.id]
+        if not pairs:
+            return {}
+        feats = np.stack([relation_features(observation.depth, a.bbox, r.bbox, observation.intrinsics,  # type: ignore[arg-type]
+                                            observation.pose) for a, r in pairs])
+        item_idx = torch.tensor([CLASS_INDEX[a.cls] for a, _ in pairs])
+        rec_idx = torch.tensor([CLASS_INDEX[r.cls] for _, r in pairs])
+        probs = torch.softmax(self.relation_model(torch.from_numpy(feats), item_idx, rec_idx), dim=1).tolist()
+        ranked: dict[str, list[tuple[float, str, Atom]]] = {}
+        for (a, r), (_, p_on, p_inside) in zip(pairs, probs, strict=True):
+            ranked.setdefault(a.id, []).append((p_on, r.id, Atom(ON, (a.id, r.id))))
+            if r.cls in CONTAINER:
+                ranked.setdefault(a.id, []).append((p_inside, r.id, Atom(INSIDE, (a.id, r.id))))
+        previous = believed_atoms(belief)
+        out: dict[Atom, float] = {}
+        for candidates in ranked.values():
+            candidates.sort(key=lambda t: (-t[0], t[1], t[2]))
+            none_above = 1.0
+            for p_raw, _, atom in candidates:
+                p = min(1.0, max(0.0, p_raw * none_above if self.one_support else p_raw))
+                none_above *= 1.0 - p_raw
+                if p >= self.report_floor or atom in previous:
+                    out[atom] = float(p)
+        return out
+
+
+def _nonempty(box: tuple[int, int, int, int]) -> bool:
+    return box[2] > box[0] and box[3] > box[1]
+
+
+class LearnedDetector:
+    requires_ground_truth = False
+
+    def __init__(self, model: nn.Module, score_threshold: float = 0.3, max_detections: int = 50) -> None:
+        _check_probability("score_threshold", score_threshold)
+        if max_detections < 1:
+            raise ConfigError(f"max_detections must be >= 1, got {max_detections}")
+        self.model = model
+        self.score_threshold = score_threshold
+        self.max_detections = max_detections
+
+    @torch.no_grad()
+    def detect(self, observation: Observation) -> list[Detection]:
+        h, w = observation.rgb.shape[:2]
+        image = observation.rgb
+        if (h, w) != (DETECTOR_INPUT, DETECTOR_INPUT):
+            rows = np.clip(((np.arange(DETECTOR_INPUT) + 0.5) * h / DETECTOR_INPUT).astype(int), 0, h - 1)
+            cols = np.clip(((np.arange(DETECTOR_INPUT) + 0.5) * w / DETECTOR_INPUT).astype(int), 0, w - 1)
+            image = image[rows[:, None], cols[None, :]]
+        x = torch.from_numpy(np.ascontiguousarray(image.transpose(2, 0, 1))).float()[None] / 255.0
+        heat, box = self.model(x)
+        found = []
+        for cls, score, (x0, y0, x1, y1) in decode_detections(heat[0], box[0], self.score_threshold,
+                                                              self.max_detections, w / DETECTOR_INPUT,
+                                                              h / DETECTOR_INPUT):
+            bx0, by0 = min(max(0, round(x0)), w - 1), min(max(0, round(y0)), h - 1)
+            bx1, by1 = max(min(w, round(x1)), bx0 + 1), max(min(h, round(y1)), by0 + 1)
+            found.append(Detection(CLASSES[cls], float(min(1.0, max(0.0, score))), (bx0, by0, bx1, by1)))
+        return sorted(found, key=detection_sort_key)
+
+
+def make_predictor(open_weights: str, on_weights: str, report_floor: float = 0.05, one_support: bool = True,
+                   **geometric: Any) -> LearnedPredictor:
+    from ogamus.learning.checkpoints import load_checkpoint
+
+    open_model, _ = load_checkpoint(open_weights, "open")
+    relation_model, _ = load_checkpoint(on_weights, "on")
+    return LearnedPredictor(open_model, relation_model, GeometricPredictor(**geometric), report_floor, one_support)
+
+
+def make_detector(weights: str, score_threshold: float = 0.3, max_detections: int = 50) -> LearnedDetector:
+    from ogamus.learning.checkpoints import load_checkpoint
+
+    model, _ = load_checkpoint(weights, "detector")
+    return LearnedDetector(model, score_threshold, max_detections)

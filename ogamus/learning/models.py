@@ -1,0 +1,129 @@
+"""Small plain-torch models (no torchvision): ``open`` classifier, relation MLP, CenterNet-style detector.
+
+Imports torch at module level: only the learned plug-ins' factories and the training code import it.
+Every model is built from a JSON-able ``arch`` dict (stored in the checkpoint sidecar) so that loading
+rebuilds exactly the trained shape.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from ogamus.learning.features import CROP_CHANNELS, OPEN_FEATURES, RELATION_FEATURES
+
+DETECTOR_INPUT = 224
+DETECTOR_STRIDE = 4
+
+
+def _conv(cin: int, cout: int, stride: int = 1) -> nn.Sequential:
+    return nn.Sequential(nn.Conv2d(cin, cout, 3, stride, 1, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True))
+
+
+class OpenClassifier(nn.Module):
+    """Crop (``CROP_CHANNELS`` x 64 x 64), box geometry and the object's class -> logit of ``open``."""
+
+    def __init__(self, num_classes: int, width: int = 16, embedding: int = 8) -> None:
+        super().__init__()
+        self.arch: dict[str, Any] = {"num_classes": num_classes, "width": width, "embedding": embedding}
+        w = width
+        self.body = nn.Sequential(_conv(CROP_CHANNELS, w, 2), _conv(w, 2 * w, 2), _conv(2 * w, 4 * w, 2),
+                                  _conv(4 * w, 4 * w, 2), nn.AdaptiveAvgPool2d(1), nn.Flatten())
+        self.cls = nn.Embedding(num_classes, embedding)
+        self.geometry = nn.Sequential(nn.Linear(OPEN_FEATURES, 32), nn.ReLU(inplace=True))
+        self.head = nn.Sequential(nn.Linear(4 * w + embedding + 32, 64), nn.ReLU(inplace=True), nn.Dropout(0.2),
+                                  nn.Linear(64, 1))
+
+    def forward(self, crops: torch.Tensor, geometry: torch.Tensor, classes: torch.Tensor) -> torch.Tensor:
+        parts = [self.body(crops), self.cls(classes), self.geometry(geometry)]
+        return self.head(torch.cat(parts, dim=1)).squeeze(1)  # type: ignore[no-any-return]
+
+
+class RelationMLP(nn.Module):
+    """Pair features + item/receptacle class embeddings -> logits over (none, on, inside)."""
+
+    def __init__(self, num_classes: int, hidden: int = 128, embedding: int = 16) -> None:
+        super().__init__()
+        self.arch: dict[str, Any] = {"num_classes": num_classes, "hidden": hidden, "embedding": embedding}
+        self.register_buffer("mean", torch.zeros(RELATION_FEATURES))
+        self.register_buffer("std", torch.ones(RELATION_FEATURES))
+        self.item = nn.Embedding(num_classes, embedding)
+        self.receptacle = nn.Embedding(num_classes, embedding)
+        self.net = nn.Sequential(nn.Linear(RELATION_FEATURES + 2 * embedding, hidden), nn.ReLU(inplace=True),
+                                 nn.Linear(hidden, hidden), nn.ReLU(inplace=True), nn.Linear(hidden, 3))
+
+    def forward(self, features: torch.Tensor, item: torch.Tensor, receptacle: torch.Tensor) -> torch.Tensor:
+        mean, std = self.mean, self.std
+        assert isinstance(mean, torch.Tensor) and isinstance(std, torch.Tensor)  # registered buffers
+        x = (features - mean) / std
+        return self.net(torch.cat([x, self.item(item), self.receptacle(receptacle)], dim=1))  # type: ignore[no-any-return]
+
+
+class CenterNetDetector(nn.Module):
+    """Single-stage detector: a per-class centre heatmap, box size and centre offset at stride 4.
+
+    Backbone: strided 3x3 conv blocks down to stride 16, then two upsampling steps with skip
+    connections back to stride 4 (56 x 56 for the 224 x 224 input).
+    """
+
+    def __init__(self, num_classes: int, width: int = 16) -> None:
+        super().__init__()
+        self.arch: dict[str, Any] = {"num_classes": num_classes, "width": width}
+        w = width
+        self.stage4 = nn.Sequential(_conv(3, w, 2), _conv(w, 2 * w, 2), _conv(2 * w, 2 * w))  # stride 4
+        self.stage8 = nn.Sequential(_conv(2 * w, 4 * w, 2), _conv(4 * w, 4 * w))
+        self.stage16 = nn.Sequential(_conv(4 * w, 6 * w, 2), _conv(6 * w, 6 * w))
+        self.up8 = _conv(6 * w + 4 * w, 4 * w)
+        self.up4 = _conv(4 * w + 2 * w, 4 * w)
+        self.heatmap = nn.Sequential(_conv(4 * w, 4 * w), nn.Conv2d(4 * w, num_classes, 1))
+        self.box = nn.Sequential(_conv(4 * w, 4 * w), nn.Conv2d(4 * w, 4, 1))  # log w, log h, dx, dy
+        last = self.heatmap[-1]
+        if isinstance(last, nn.Conv2d) and last.bias is not None:
+            nn.init.constant_(last.bias, -2.19)  # prior 0.1: keeps the focal loss stable at the start
+
+    def forward(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        x4 = self.stage4(images)
+        x8 = self.stage8(x4)
+        x16 = self.stage16(x8)
+        y8 = self.up8(torch.cat([F.interpolate(x16, size=x8.shape[-2:], mode="nearest"), x8], dim=1))
+        y4 = self.up4(torch.cat([F.interpolate(y8, size=x4.shape[-2:], mode="nearest"), x4], dim=1))
+        return self.heatmap(y4), self.box(y4)
+
+
+MODELS: dict[str, type[nn.Module]] = {"open": OpenClassifier, "on": RelationMLP, "detector": CenterNetDetector}
+
+
+def build(kind: str, arch: dict[str, Any]) -> nn.Module:
+    return MODELS[kind](**arch)
+
+
+def decode_detections(heatmap: torch.Tensor, box: torch.Tensor, score_threshold: float, max_detections: int,
+                      scale_x: float, scale_y: float) -> list[tuple[int, float, tuple[float, float, float, float]]]:
+    """One image's ``(class index, score, (x0, y0, x1, y1))`` in input pixels times ``scale``; heatmap C x H x W."""
+    scores = torch.sigmoid(heatmap)
+    peaks = scores == F.max_pool2d(scores[None], 3, 1, 1)[0]  # a 3x3 local maximum is one object
+    flat = (scores * peaks).flatten()
+    k = min(max_detections, flat.numel())
+    values, indices = torch.topk(flat, k)
+    _, h, w = scores.shape
+    out = []
+    for value, index in zip(values.tolist(), indices.tolist(), strict=True):
+        if value < score_threshold:
+            break
+        cls, rest = divmod(index, h * w)
+        row, col = divmod(rest, w)
+        log_w, log_h, dx, dy = box[:, row, col].tolist()
+        cx, cy = (col + dx) * DETECTOR_STRIDE, (row + dy) * DETECTOR_STRIDE
+        bw, bh = _exp(log_w) * DETECTOR_STRIDE, _exp(log_h) * DETECTOR_STRIDE
+        out.append((cls, value, ((cx - bw / 2) * scale_x, (cy - bh / 2) * scale_y,
+                                 (cx + bw / 2) * scale_x, (cy + bh / 2) * scale_y)))
+    return out
+
+
+def _exp(v: float) -> float:
+    import math
+
+    return math.exp(min(v, 6.0))

@@ -1,0 +1,45 @@
+"""Registers ``learned`` in ``DETECTORS`` and ``PREDICTORS`` with factories that import torch only when called.
+
+Importing this module (``import ogamus.learning`` does) costs nothing heavy; the factories load the
+weights (default ``datasets/weights/{detector,open,on}.pt`` of this checkout) and fail with a
+``ConfigError`` naming the training command when they are missing or do not fit.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ogamus.belief.predictors import PREDICTORS
+from ogamus.perception.detectors import DETECTORS
+
+if TYPE_CHECKING:
+    from ogamus.learning.inference import LearnedDetector, LearnedPredictor
+
+WEIGHTS_DIR = Path(__file__).resolve().parents[2] / "datasets" / "weights"
+LEARNED = "learned"
+
+
+def default_weights(kind: str) -> str:
+    return str(WEIGHTS_DIR / f"{kind}.pt")
+
+
+def learned_predictor(open_weights: str | None = None, on_weights: str | None = None, report_floor: float = 0.05,
+                      one_support: bool = True, **geometric: Any) -> LearnedPredictor:
+    """``open`` and ``on``/``inside`` from trained models, ``close_to``/``viewing`` from ``geometric``."""
+    from ogamus.learning.inference import make_predictor
+
+    return make_predictor(open_weights or default_weights("open"), on_weights or default_weights("on"),
+                          report_floor, one_support, **geometric)
+
+
+def learned_detector(weights: str | None = None, score_threshold: float = 0.3,
+                     max_detections: int = 50) -> LearnedDetector:
+    """The CenterNet-style detector trained by ``ogamus train detector``."""
+    from ogamus.learning.inference import make_detector
+
+    return make_detector(weights or default_weights("detector"), score_threshold, max_detections)
+
+
+PREDICTORS.add(LEARNED, learned_predictor)  # this module runs once per process; a duplicate name raises
+DETECTORS.add(LEARNED, learned_detector)

@@ -1,0 +1,376 @@
+"""Training of the ``open``, ``on`` (relation) and ``detector`` models from extracted datasets.
+
+``train(kind, data, out, config)`` reads ``data/train`` and ``data/val`` (folders built by ``ogamus
+dataset extract``), trains on one CPU thread, deterministically for a seed (``torch.manual_seed``,
+``torch.use_deterministic_algorithms(True)``, a seeded shuffling generator), stops early when the
+validation loss has not improved for ``patience`` epochs, and saves the best epoch's weights with a
+JSON sidecar (``ogamus.learning.checkpoints``).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+from torch import nn
+from torch.nn import functional as F
+
+from ogamus.core.classes import CLASSES
+from ogamus.core.errors import ConfigError
+from ogamus.learning.checkpoints import save_checkpoint
+from ogamus.learning.datasets import DatasetError, load_arrays, read_card
+from ogamus.learning.models import DETECTOR_INPUT, DETECTOR_STRIDE, CenterNetDetector, OpenClassifier, RelationMLP
+
+KINDS = ("detector", "open", "on")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    epochs: int = 30
+    seed: int = 0
+    batch_size: int = 64
+    lr: float = 2e-3
+    weight_decay: float = 1e-4
+    patience: int = 5
+    threads: int = 1
+    progress: bool = True
+    width: int = 16  # conv width of the open classifier and the detector; hidden/8 of the relation MLP
+
+    def __post_init__(self) -> None:
+        for name in ("epochs", "batch_size", "patience", "threads", "width"):
+            if getattr(self, name) < 1:
+                raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if not self.lr > 0:
+            raise ConfigError(f"lr must be > 0, got {self.lr}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"epochs": self.epochs, "seed": self.seed, "batch_size": self.batch_size, "lr": self.lr,
+                "weight_decay": self.weight_decay, "patience": self.patience, "width": self.width}
+
+
+Batch = tuple[torch.Tensor, ...]
+LossFn = Callable[[nn.Module, Batch], torch.Tensor]
+
+
+def _seed_everything(config: TrainConfig) -> torch.Generator:
+    torch.manual_seed(config.seed)
+    torch.set_num_threads(config.threads)
+    torch.use_deterministic_algorithms(True)
+    return torch.Generator().manual_seed(config.seed)
+
+
+def _batches(tensors: Batch, size: int, generator: torch.Generator | None) -> list[Batch]:
+    n = len(tensors[0])
+    order = torch.randperm(n, generator=generator) if generator is not None else torch.arange(n)
+    return [tuple(t[order[i:i + size]] for t in tensors) for i in range(0, n, size)]
+
+
+def _fit(model: nn.Module, train: Batch, val: Batch, loss_fn: LossFn, config: TrainConfig,
+         generator: torch.Generator, desc: str,
+         augment: Callable[[Batch, torch.Generator], Batch] | None = None) -> dict[str, Any]:
+    from tqdm import tqdm
+
+    optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
+    best_loss, best_state, best_epoch, stale = math.inf, None, -1, 0
+    history: list[dict[str, float]] = []
+    started = time.perf_counter()
+    steps_per_epoch = math.ceil(len(train[0]) / config.batch_size)
+    with tqdm(total=config.epochs * steps_per_epoch, disable=not config.progress, desc=desc, unit="batch") as bar:
+        for epoch in range(config.epochs):
+            model.train()
+            total, count = 0.0, 0
+            for batch in _batches(train, config.batch_size, generator):
+                if augment is not None:
+                    batch = augment(batch, generator)
+                loss = loss_fn(model, batch)
+                optimiser.zero_grad()
+                loss.backward()  # type: ignore[no-untyped-call]
+                optimiser.step()
+                total += loss.item() * len(batch[0])
+                count += len(batch[0])
+                bar.update(1)
+                bar.set_postfix(epoch=epoch, loss=f"{total / count:.4f}", best=f"{best_loss:.4f}")
+            val_loss = evaluate_loss(model, val, loss_fn, config.batch_size)
+            history.append({"epoch": epoch, "train_loss": total / max(1, count), "val_loss": val_loss})
+            if val_loss < best_loss - 1e-6:
+                best_loss, best_epoch, stale = val_loss, epoch, 0
+                best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
+            else:
+                stale += 1
+                if stale >= config.patience:
+                    bar.write(f"{desc}: early stop after epoch {epoch} (best {best_epoch}, val loss {best_loss:.4f})",
+                              file=sys.stderr)
+                    break
+    if best_state is not None:
+        model.load_state_dict(best_state)
+    model.eval()
+    return {"best_epoch": best_epoch, "val_loss": best_loss, "epochs_run": len(history), "history": history,
+            "train_seconds": round(time.perf_counter() - started, 2)}
+
+
+@torch.no_grad()
+def evaluate_loss(model: nn.Module, data: Batch, loss_fn: LossFn, batch_size: int) -> float:
+    model.eval()
+    total, count = 0.0, 0
+    for batch in _batches(data, batch_size, None):
+        total += float(loss_fn(model, batch)) * len(batch[0])
+        count += len(batch[0])
+    return total / max(1, count)
+
+
+def _precision_recall(predicted: NDArray[np.bool_], truth: NDArray[np.bool_]) -> dict[str, float]:
+    tp = int((predicted & truth).sum())
+    p, t = int(predicted.sum()), int(truth.sum())
+    return {"precision": tp / p if p else 1.0, "recall": tp / t if t else 1.0, "positives": t, "predicted": p}
+
+
+# --------------------------------------------------------------------------- open
+
+
+def _open_tensors(folder: Path, split: str) -> Batch:
+    a = load_arrays(folder, "open", split)
+    if len(a["labels"]) == 0:
+        raise DatasetError(f"{folder}: no open samples (no openable object was visible)")
+    return (torch.from_numpy(a["crops"].astype(np.float32)), torch.from_numpy(a["geometry"].astype(np.float32)),
+            torch.from_numpy(a["classes"].astype(np.int64)), torch.from_numpy(a["labels"].astype(np.float32)))
+
+
+def _augment_crops(batch: Batch, generator: torch.Generator) -> Batch:
+    """Mirror half the crops and scale each crop's colour by 0.7-1.3 per channel (scenes differ in colour)."""
+    crops, *rest = batch
+    flip = torch.rand(len(crops), generator=generator) < 0.5
+    crops = torch.where(flip[:, None, None, None], crops.flip(-1), crops)
+    gain = 0.7 + 0.6 * torch.rand(len(crops), 3, 1, 1, generator=generator)
+    crops = torch.cat([(crops[:, :3] * gain).clamp(0.0, 1.0), crops[:, 3:]], dim=1)
+    return (crops, *rest)
+
+
+def train_open(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]:
+    generator = _seed_everything(config)
+    train, val = _open_tensors(data / "train", "train"), _open_tensors(data / "val", "val")
+    model = OpenClassifier(len(CLASSES), width=config.width)
+    positives = float(train[3].sum())
+    pos_weight = torch.tensor(math.sqrt(max(1.0, len(train[3]) - positives) / max(1.0, positives)))
+
+    def loss_fn(m: nn.Module, batch: Batch) -> torch.Tensor:
+        crops, geometry, classes, labels = batch
+        return F.binary_cross_entropy_with_logits(m(crops, geometry, classes), labels, pos_weight=pos_weight)
+
+    fit = _fit(model, train, val, loss_fn, config, generator, "train open", augment=_augment_crops)
+    with torch.no_grad():
+        p = torch.cat([torch.sigmoid(model(c, g, k)) for c, g, k, _ in _batches(val, 256, None)]).numpy()
+    metrics = _precision_recall(p >= 0.5, val[3].numpy() > 0.5)
+    return _finish(out, "open", model, data, config, fit, {"open": metrics}, len(train[0]), len(val[0]))
+
+
+# --------------------------------------------------------------------------- on / inside
+
+
+def _relation_tensors(folder: Path, split: str) -> Batch:
+    a = load_arrays(folder, "relation", split)
+    if len(a["labels"]) == 0:
+        raise DatasetError(f"{folder}: no relation samples (no item and receptacle were visible together)")
+    return (torch.from_numpy(a["features"].astype(np.float32)), torch.from_numpy(a["item"].astype(np.int64)),
+            torch.from_numpy(a["receptacle"].astype(np.int64)), torch.from_numpy(a["labels"].astype(np.int64)))
+
+
+def relation_probabilities(model: nn.Module, features: torch.Tensor, item: torch.Tensor,
+                           receptacle: torch.Tensor) -> torch.Tensor:
+    return torch.softmax(model(features, item, receptacle), dim=1)
+
+
+def train_relation(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]:
+    generator = _seed_everything(config)
+    train, val = _relation_tensors(data / "train", "train"), _relation_tensors(data / "val", "val")
+    model = RelationMLP(len(CLASSES), hidden=8 * config.width)
+    features = train[0]
+    model.mean.copy_(features.mean(0))  # type: ignore[operator]
+    model.std.copy_(features.std(0).clamp_min(1e-3))  # type: ignore[operator]
+    counts = torch.bincount(train[3], minlength=3).float().clamp_min(1.0)
+    weight = (counts.sum() / counts).sqrt()
+    weight = weight / weight.mean()
+
+    def loss_fn(m: nn.Module, batch: Batch) -> torch.Tensor:
+        f, i, r, y = batch
+        return F.cross_entropy(m(f, i, r), y, weight=weight)
+
+    fit = _fit(model, train, val, loss_fn, config, generator, "train on")
+    with torch.no_grad():
+        probs = relation_probabilities(model, *val[:3]).numpy()
+    labels = val[3].numpy()
+    metrics = {name: _precision_recall(probs[:, k] >= 0.5, labels == k) for k, name in ((1, "on"), (2, "inside"))}
+    return _finish(out, "on", model, data, config, fit, metrics, len(train[0]), len(val[0]))
+
+
+# --------------------------------------------------------------------------- detector
+
+
+def _detector_arrays(folder: Path, split: str) -> dict[str, NDArray[Any]]:
+    a = load_arrays(folder, "detector", split)
+    if a["images"].shape[1:] != (DETECTOR_INPUT, DETECTOR_INPUT, 3):
+        raise DatasetError(f"{folder}: detector images are {a['images'].shape[1:]}, the model reads "
+                           f"{DETECTOR_INPUT}x{DETECTOR_INPUT}x3")
+    return a
+
+
+def detector_targets(boxes: NDArray[np.int32], labels: NDArray[np.int32], num_classes: int,
+                     flip: bool = False) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.float32]]:
+    """Heatmap (C,H,W) with an elliptic Gaussian per object, box targets (4,H,W) and their mask (H,W)."""
+    size = DETECTOR_INPUT // DETECTOR_STRIDE
+    heat = np.zeros((num_classes, size, size), dtype=np.float32)
+    box = np.zeros((4, size, size), dtype=np.float32)
+    mask = np.zeros((size, size), dtype=np.float32)
+    ys, xs = np.mgrid[0:size, 0:size].astype(np.float32)
+    for (x0, y0, x1, y1), cls in zip(boxes.tolist(), labels.tolist(), strict=True):
+        if flip:
+            x0, x1 = DETECTOR_INPUT - x1, DETECTOR_INPUT - x0
+        w, h = (x1 - x0) / DETECTOR_STRIDE, (y1 - y0) / DETECTOR_STRIDE
+        cx, cy = (x0 + x1) / 2 / DETECTOR_STRIDE, (y0 + y1) / 2 / DETECTOR_STRIDE
+        col, row = min(int(cx), size - 1), min(int(cy), size - 1)
+        sx, sy = max(w / 6.0, 0.5), max(h / 6.0, 0.5)
+        g = np.exp(-((xs - col) ** 2) / (2 * sx * sx) - ((ys - row) ** 2) / (2 * sy * sy))
+        np.maximum(heat[cls], g, out=heat[cls])
+        box[:, row, col] = (math.log(max(w, 0.25)), math.log(max(h, 0.25)), cx - col, cy - row)
+        mask[row, col] = 1.0
+    return heat, box, mask
+
+
+def focal_loss(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """CenterNet's penalty-reduced focal loss, normalised by the number of objects."""
+    p = torch.sigmoid(logits).clamp(1e-4, 1 - 1e-4)
+    positive = target.eq(1.0).float()
+    pos = -torch.log(p) * (1 - p) ** 2 * positive
+    neg = -torch.log(1 - p) * p ** 2 * (1 - target) ** 4 * (1 - positive)
+    return (pos.sum() + neg.sum()) / positive.sum().clamp_min(1.0)
+
+
+def _detector_batch(a: dict[str, NDArray[Any]], frames: NDArray[np.int64], flips: NDArray[np.bool_]) -> Batch:
+    images = a["images"][frames]
+    heats, boxes, masks = [], [], []
+    for f, flip in zip(frames.tolist(), flips.tolist(), strict=True):
+        sel = a["frame"] == f
+        h, b, m = detector_targets(a["boxes"][sel], a["labels"][sel], len(CLASSES), flip)
+        heats.append(h)
+        boxes.append(b)
+        masks.append(m)
+    images = np.where(flips[:, None, None, None], images[:, :, ::-1], images)
+    x = torch.from_numpy(np.ascontiguousarray(images.transpose(0, 3, 1, 2))).float() / 255.0
+    return (x, torch.from_numpy(np.stack(heats)), torch.from_numpy(np.stack(boxes)), torch.from_numpy(np.stack(masks)))
+
+
+def _detector_loss(model: nn.Module, batch: Batch) -> torch.Tensor:
+    images, heat, box, mask = batch
+    heat_logits, box_out = model(images)
+    weight = mask[:, None]
+    box_loss = (F.l1_loss(box_out, box, reduction="none") * weight).sum() / weight.sum().clamp_min(1.0)
+    return focal_loss(heat_logits, heat) + box_loss
+
+
+def train_detector(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]:
+    from tqdm import tqdm
+
+    generator = _seed_everything(config)
+    train, val = _detector_arrays(data / "train", "train"), _detector_arrays(data / "val", "val")
+    model = CenterNetDetector(len(CLASSES), width=config.width)
+    optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
+    n_train, n_val = len(train["images"]), len(val["images"])
+    no_flip = np.zeros(n_val, dtype=bool)
+    val_batches = [_detector_batch(val, np.arange(i, min(i + config.batch_size, n_val)),
+                                   no_flip[i:i + config.batch_size]) for i in range(0, n_val, config.batch_size)]
+    best_loss, best_state, best_epoch, stale = math.inf, None, -1, 0
+    history: list[dict[str, float]] = []
+    started = time.perf_counter()
+    steps = math.ceil(n_train / config.batch_size)
+    with tqdm(total=config.epochs * steps, disable=not config.progress, desc="train detector", unit="batch") as bar:
+        for epoch in range(config.epochs):
+            model.train()
+            order = torch.randperm(n_train, generator=generator).numpy()
+            flips = (torch.rand(n_train, generator=generator) < 0.5).numpy()
+            total = 0.0
+            for i in range(0, n_train, config.batch_size):
+                batch = _detector_batch(train, order[i:i + config.batch_size], flips[i:i + config.batch_size])
+                loss = _detector_loss(model, batch)
+                optimiser.zero_grad()
+                loss.backward()  # type: ignore[no-untyped-call]
+                optimiser.step()
+                total += loss.item() * len(batch[0])
+                bar.update(1)
+                bar.set_postfix(epoch=epoch, loss=f"{total / min(n_train, i + config.batch_size):.3f}")
+            model.eval()
+            with torch.no_grad():
+                val_loss = sum(float(_detector_loss(model, b)) * len(b[0]) for b in val_batches) / n_val
+            history.append({"epoch": epoch, "train_loss": total / n_train, "val_loss": val_loss})
+            if val_loss < best_loss - 1e-6:
+                best_loss, best_epoch, stale = val_loss, epoch, 0
+                best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
+            else:
+                stale += 1
+                if stale >= config.patience:
+                    break
+    if best_state is not None:
+        model.load_state_dict(best_state)
+    model.eval()
+    fit = {"best_epoch": best_epoch, "val_loss": best_loss, "epochs_run": len(history), "history": history,
+           "train_seconds": round(time.perf_counter() - started, 2)}
+    metrics = {"detector": detector_metrics(model, val)}
+    return _finish(out, "detector", model, data, config, fit, metrics, n_train, n_val)
+
+
+@torch.no_grad()
+def detector_metrics(model: nn.Module, a: dict[str, NDArray[Any]], score_threshold: float = 0.3) -> dict[str, float]:
+    """Precision / recall at IoU 0.5 (VOC matching, ``ogamus.perception.metrics``) on a detector array set."""
+    from ogamus.core.types import Detection
+    from ogamus.learning.models import decode_detections
+    from ogamus.perception.metrics import DetectionCounts, match_detections
+
+    model.eval()
+    total = DetectionCounts()
+    for start in range(0, len(a["images"]), 32):
+        images = a["images"][start:start + 32]
+        x = torch.from_numpy(np.ascontiguousarray(images.transpose(0, 3, 1, 2))).float() / 255.0
+        heat, box = model(x)
+        for j in range(len(images)):
+            sel = a["frame"] == start + j
+            truth = [(CLASSES[c], tuple(b)) for c, b in zip(a["labels"][sel].tolist(), a["boxes"][sel].tolist(),
+                                                              strict=True)]
+            found = [Detection(CLASSES[c], s, tuple(round(v) for v in xyxy))  # type: ignore[arg-type]
+                     for c, s, xyxy in decode_detections(heat[j], box[j], score_threshold, 100, 1.0, 1.0)]
+            total = total + match_detections(found, truth)
+    return {"precision": total.precision, "recall": total.recall, "ground_truth": total.ground_truth,
+            "detections": total.detections, "score_threshold": score_threshold}
+
+
+# --------------------------------------------------------------------------- shared
+
+
+def _finish(out: Path, kind: str, model: nn.Module, data: Path, config: TrainConfig, fit: dict[str, Any],
+            metrics: dict[str, Any], n_train: int, n_val: int) -> dict[str, Any]:
+    cards = {split: read_card(data / split) for split in ("train", "val")}
+    extra = {"seed": config.seed, "train_config": config.to_dict(), "val_metrics": metrics,
+             "fit": {k: v for k, v in fit.items() if k != "history"}, "history": fit["history"],
+             "data": {"folder": str(data), "train_samples": n_train, "val_samples": n_val,
+                      "seed_ranges": {s: list(c.seed_range) for s, c in cards.items()}},
+             "torch": str(torch.__version__)}
+    return save_checkpoint(out, kind, model, extra)
+
+
+TRAINERS: dict[str, Callable[[Path, Path, TrainConfig], dict[str, Any]]] = {
+    "open": train_open, "on": train_relation, "detector": train_detector,
+}
+
+
+def train(kind: str, data: Path, out: Path, config: TrainConfig) -> dict[str, Any]:
+    if kind not in TRAINERS:
+        raise ConfigError(f"model kind must be one of {sorted(TRAINERS)}, got {kind!r}")
+    for split in ("train", "val"):
+        if not (data / split).is_dir():
+            raise DatasetError(f"{data} needs a {split}/ dataset (ogamus dataset extract ... --out {data / split})")
+    return TRAINERS[kind](data, out, config)

@@ -1,0 +1,61 @@
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from ogamus.cli import main
+from ogamus.learning.datasets import recording_files
+from ogamus.learning.evaluation import evaluate_perception
+
+
+def test_extract_and_train_from_the_command_line(recordings: dict[str, Path], tmp_path: Path,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    for split in ("train", "val"):
+        assert main(["dataset", "extract", str(recordings[split]), "--out", str(tmp_path / "d" / split),
+                     "--split", split, "--json"]) == 0
+        card = json.loads(capsys.readouterr().out)
+        assert card["split"] == split and card["counts"]["frames"] > 0
+    out = tmp_path / "on.pt"
+    assert main(["train", "on", "--data", str(tmp_path / "d"), "--out", str(out), "--epochs", "1", "--width", "4",
+                 "--json"]) == 0
+    meta = json.loads(capsys.readouterr().out)
+    assert meta["kind"] == "on" and out.is_file() and out.with_suffix(".json").is_file()
+
+
+def test_extract_refusal_is_a_clean_cli_error(recordings: dict[str, Path], tmp_path: Path,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(["dataset", "extract", str(recordings["val"]), "--out", str(tmp_path / "x"), "--split", "train"])
+    assert code == 1
+    assert "belong to another" in capsys.readouterr().err
+
+
+def test_eval_perception_puts_every_plugin_in_one_table(recordings: dict[str, Path], weights: dict[str, Path],
+                                                        tmp_path: Path) -> None:
+    files = recording_files([recordings["val"]])
+    report = evaluate_perception(files, detectors=["gt", "noisy-gt", "learned"],
+                                 predictors=["gt", "geometric", "learned"],
+                                 detector_args={"learned": {"weights": str(weights["detector"])}},
+                                 predictor_args={"learned": {"open_weights": str(weights["open"]),
+                                                             "on_weights": str(weights["on"])}})
+    assert report.frames > 0
+    gt = report.detectors["gt"]
+    assert gt["precision"] == gt["recall"] == 1.0 and gt["ground_truth"] > 0
+    assert report.detectors["noisy-gt"]["recall"] < 1.0
+    assert 0.0 <= report.detectors["learned"]["precision"] <= 1.0
+    assert set(report.predictors["learned"]) == {"open", "on", "inside"}
+    oracle = report.predictors["gt"]
+    assert oracle["on"]["truth"] > 0 and oracle["on"]["precision"] == oracle["on"]["recall"] == 1.0
+    assert oracle["open"]["precision"] == oracle["open"]["recall"] == 1.0
+    assert set(report.predictors["geometric"]) == {"open", "on", "inside"}
+    assert "learned" in report.table()
+    missing = evaluate_perception(files, detectors=["learned"], predictors=["gt"],
+                                  detector_args={"learned": {"weights": str(tmp_path / "none.pt")}})
+    assert "ogamus train detector" in missing.detectors["learned"]["error"]
+
+
+def test_eval_perception_refuses_recordings_of_another_split(recordings: dict[str, Path],
+                                                             capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["eval-perception", "--split", "test", "--recordings", str(recordings["train"])]) == 1
+    assert "another split" in capsys.readouterr().err

@@ -1,0 +1,101 @@
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ogamus.core.classes import CLASSES, OPENABLE, PICKUPABLE, RECEPTACLE
+from ogamus.learning.datasets import (
+    SPLIT_SEEDS,
+    DatasetError,
+    extract,
+    frame_samples,
+    load_arrays,
+    read_card,
+    split_of_seed,
+)
+from ogamus.perception.detectors import ground_truth_boxes
+from ogamus.perception.testing import contract_observations, three_object_room
+
+
+def test_split_table_matches_the_task_sets() -> None:
+    from ogamus.sim.tasks import SPLIT_SEEDS as TASK_SPLITS
+
+    assert SPLIT_SEEDS == TASK_SPLITS
+    assert [split_of_seed(s) for s in (0, 999, 1000, 1999, 2000, 2999)] == ["train"] * 2 + ["val"] * 2 + ["test"] * 2
+    with pytest.raises(DatasetError, match="no split"):
+        split_of_seed(3000)
+
+
+def test_frame_samples_count_boxes_crops_and_pairs() -> None:
+    obs = contract_observations()[0]  # table with an apple on it, and a fridge
+    assert obs.ground_truth is not None
+    truth = ground_truth_boxes(obs.ground_truth, 20)
+    samples = frame_samples(obs)
+    assert len(samples.boxes) == len(truth) > 0
+    assert sorted(CLASSES[c] for c in samples.labels) == sorted(b.object.type for b in truth)
+    openables = [b for b in truth if b.object.type in OPENABLE]
+    assert len(samples.crops) == len(openables)
+    assert all(c.shape == (4, 64, 64) for c in samples.crops)
+    items = [b for b in truth if b.object.type in PICKUPABLE]
+    receptacles = [b for b in truth if b.object.type in RECEPTACLE]
+    pairs = sum(1 for a in items for r in receptacles if a.object.id != r.object.id)
+    assert len(samples.features) == pairs
+    on_pairs = {(a.args[0], a.args[1]) for a in obs.ground_truth.atoms if a.predicate == "on"}
+    visible_on = [(a, r) for a in items for r in receptacles if (a.object.id, r.object.id) in on_pairs]
+    assert samples.relation_labels.count(1) == len(visible_on) == 1  # the apple on the table
+    assert samples.relation_labels.count(0) == pairs - 1  # apple/fridge is a negative
+
+
+def test_extraction_card_matches_the_shards(dataset: Path) -> None:
+    card = read_card(dataset / "train")
+    assert card.split == "train" and SPLIT_SEEDS["train"][0] <= card.seed_range[0] <= card.seed_range[1] <= 999
+    det = load_arrays(dataset / "train", "detector")
+    assert len(det["images"]) == card.counts["frames"] == sum(s["frames"] for s in card.sources)
+    assert det["images"].shape[1:] == (224, 224, 3) and det["images"].dtype == np.uint8
+    assert sum(card.counts["detector"].values()) == len(det["labels"]) == len(det["boxes"])
+    assert card.counts["detector"] == dict(sorted(
+        {c: int((det["labels"] == i).sum()) for i, c in enumerate(CLASSES) if (det["labels"] == i).any()}.items()))
+    assert (det["frame"] >= 0).all() and (det["frame"] < len(det["images"])).all()
+    x0, y0, x1, y1 = det["boxes"].T
+    assert ((x1 > x0) & (y1 > y0) & (x0 >= 0) & (x1 <= 224)).all()
+    opened = load_arrays(dataset / "train", "open")
+    assert len(opened["labels"]) == card.counts["samples"]["open"] > 0
+    assert set(opened["labels"].tolist()) <= {0, 1}
+    rel = load_arrays(dataset / "train", "relation")
+    assert len(rel["labels"]) == card.counts["samples"]["relation"] > 0
+    assert card.counts["relation"].get("none", 0) == int((rel["labels"] == 0).sum())
+    assert json.loads((dataset / "train" / "card.json").read_text())["split"] == "train"
+
+
+def test_extraction_refuses_another_split(recordings: dict[str, Path], tmp_path: Path) -> None:
+    with pytest.raises(DatasetError, match="belong to another"):
+        extract([recordings["val"]], tmp_path / "d", split="train", progress=False)
+    with pytest.raises(DatasetError, match="belong to another"):  # mixing train and val in one dataset
+        extract([recordings["train"], recordings["val"]], tmp_path / "e", progress=False)
+    assert not (tmp_path / "d").exists() and not (tmp_path / "e").exists()
+
+
+def test_extraction_refuses_an_existing_dataset(recordings: dict[str, Path], dataset: Path) -> None:
+    with pytest.raises(DatasetError, match="already holds"):
+        extract([recordings["train"]], dataset / "train", progress=False)
+
+
+def test_loading_checks_the_split(dataset: Path) -> None:
+    with pytest.raises(DatasetError, match="holds the 'val' split"):
+        load_arrays(dataset / "val", "open", "train")
+
+
+def test_synthetic_room_has_an_openable() -> None:  # guards the fixture the frame test relies on
+    assert any(o.type in OPENABLE for o in three_object_room())
+
+
+def test_core_packages_do_not_import_torch() -> None:
+    code = ("import sys, ogamus.perception, ogamus.belief, ogamus.learning, ogamus.learning.cli, "
+            "ogamus.learning.datasets; print('torch' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

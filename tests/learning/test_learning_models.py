@@ -1,0 +1,122 @@
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import torch
+
+from ogamus.belief.predictors import PREDICTORS, PredicatePredictor
+from ogamus.core.classes import CLASSES
+from ogamus.core.errors import ConfigError
+from ogamus.learning.checkpoints import load_checkpoint
+from ogamus.learning.training import TrainConfig, detector_targets, train
+from ogamus.perception.detectors import DETECTORS, Detector
+from ogamus.perception.testing import DetectorContract, PredictorContract, contract_beliefs
+
+TINY = TrainConfig(epochs=2, seed=3, batch_size=16, width=4, progress=False)
+
+
+@pytest.mark.parametrize("kind", ["open", "on"])
+def test_training_is_deterministic_for_a_seed(kind: str, dataset: Path, tmp_path: Path) -> None:
+    first = train(kind, dataset, tmp_path / "a.pt", TINY)
+    second = train(kind, dataset, tmp_path / "b.pt", TINY)
+    a = torch.load(tmp_path / "a.pt", weights_only=True)["state_dict"]
+    b = torch.load(tmp_path / "b.pt", weights_only=True)["state_dict"]
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+    assert first["val_metrics"] == second["val_metrics"]
+    other = train(kind, dataset, tmp_path / "c.pt", TrainConfig(epochs=2, seed=4, batch_size=16, width=4,
+                                                               progress=False))
+    c = torch.load(tmp_path / "c.pt", weights_only=True)["state_dict"]
+    assert any(not torch.equal(a[k], c[k]) for k in a if a[k].is_floating_point())
+    assert other["seed"] == 4
+
+
+def test_sidecar_describes_the_model(weights: dict[str, Path]) -> None:
+    meta = json.loads(weights["on"].with_suffix(".json").read_text())
+    assert meta["kind"] == "on" and meta["classes"] == list(CLASSES)
+    assert meta["input"]["labels"] == ["none", "on", "inside"]
+    assert set(meta["val_metrics"]) == {"on", "inside"}
+    assert meta["data"]["seed_ranges"]["train"][1] <= 999 and meta["data"]["seed_ranges"]["val"][0] >= 1000
+    model, loaded = load_checkpoint(weights["on"], "on")
+    assert loaded == meta and not model.training
+
+
+def test_loading_with_another_class_list_fails_clearly(weights: dict[str, Path]) -> None:
+    with pytest.raises(ConfigError, match="different class list"):
+        load_checkpoint(weights["open"], "open", classes=(*CLASSES, "spaceship"))
+    with pytest.raises(ConfigError, match="another order"):
+        load_checkpoint(weights["open"], "open", classes=tuple(reversed(CLASSES)))
+
+
+def test_loading_checks_kind_input_spec_and_files(weights: dict[str, Path], tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="'open' checkpoint, expected 'on'"):
+        load_checkpoint(weights["open"], "on")
+    side = json.loads(weights["open"].with_suffix(".json").read_text())
+    side["input"]["crop_size"] = 32
+    bad = tmp_path / "open.pt"
+    bad.write_bytes(weights["open"].read_bytes())
+    bad.with_suffix(".json").write_text(json.dumps(side))
+    with pytest.raises(ConfigError, match="input spec"):
+        load_checkpoint(bad, "open")
+    with pytest.raises(ConfigError, match="ogamus train open"):
+        load_checkpoint(tmp_path / "missing.pt", "open")
+    bad.with_suffix(".json").unlink()
+    with pytest.raises(ConfigError, match="no sidecar"):
+        load_checkpoint(bad, "open")
+
+
+def test_registry_factories_fail_clearly_without_weights(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="ogamus train detector"):
+        DETECTORS.create("learned", weights=str(tmp_path / "none.pt"))
+    with pytest.raises(ConfigError, match="ogamus train open"):
+        PREDICTORS.create("learned", open_weights=str(tmp_path / "a.pt"), on_weights=str(tmp_path / "b.pt"))
+
+
+def test_learned_plugins_are_registered() -> None:
+    assert "learned" in DETECTORS and "learned" in PREDICTORS
+
+
+def test_detector_targets_peak_at_box_centres() -> None:
+    import numpy as np
+
+    boxes = np.array([[40, 80, 80, 120]], dtype=np.int32)
+    heat, box, mask = detector_targets(boxes, np.array([5], dtype=np.int32), len(CLASSES))
+    assert heat.shape == (len(CLASSES), 56, 56) and heat[5].max() == 1.0 and heat[:5].max() == 0.0
+    row, col = np.unravel_index(int(heat[5].argmax()), heat[5].shape)
+    assert (row, col) == (25, 15) and mask.sum() == 1.0 and mask[row, col] == 1.0
+    assert np.allclose(np.exp(box[:2, row, col]) * 4, [40, 40])
+    flipped, _, _ = detector_targets(boxes, np.array([5], dtype=np.int32), len(CLASSES), flip=True)
+    assert np.unravel_index(int(flipped[5].argmax()), flipped[5].shape) == (25, (224 - 60) // 4)  # centre x 164
+
+
+class TestLearnedDetectorContract(DetectorContract):
+    @pytest.fixture(autouse=True)
+    def _weights(self, weights: dict[str, Path]) -> None:
+        self.weights = weights
+
+    def make_detector(self) -> Detector:
+        return DETECTORS.create("learned", weights=str(self.weights["detector"]), score_threshold=0.05)
+
+
+class TestLearnedPredictorContract(PredictorContract):
+    @pytest.fixture(autouse=True)
+    def _weights(self, weights: dict[str, Path]) -> None:
+        self.weights = weights
+
+    def make_predictor(self) -> PredicatePredictor:
+        return PREDICTORS.create("learned", open_weights=str(self.weights["open"]),
+                                 on_weights=str(self.weights["on"]), report_floor=0.0)
+
+
+def test_learned_predictor_answers_open_on_and_geometric_atoms(weights: dict[str, Path]) -> None:
+    predictor = PREDICTORS.create("learned", open_weights=str(weights["open"]), on_weights=str(weights["on"]),
+                                  report_floor=0.0)
+    predicates: set[str] = set()
+    for obs, previous, new in contract_beliefs():
+        out = predictor.predict(obs, previous, new.objects)
+        seen = {o.id: o.cls for o in new.objects if o.seen_now}
+        predicates |= {a.predicate for a in out}
+        assert all(seen.get(a.args[0]) == "fridge" for a in out if a.predicate == "open"), out
+        assert all(a.args[0] in seen and a.args[1] in seen for a in out if a.predicate in ("on", "inside")), out
+    assert {"open", "on", "viewing"} <= predicates, predicates
