@@ -572,13 +572,13 @@ _PRIMITIVES: dict[str, ActionKind] = {
 
 def _aim(kind: ActionKind, obj: ObjectBelief) -> tuple[float, float, float]:
     """Where to point a manipulation. ``position`` lies on the visible face of an object; a Put there
-    would hit the drawer under a sink or the lower shelf of a table, so a Put aims at the top surface:
-    halfway from the seen face to the centre of the estimated box, a centimetre below its top."""
+    would hit the drawer under a sink or the lower shelf of a table, so a Put aims at the top of the
+    estimated box above that face (at most 0.6 m up: a noisy box may take in the wall behind)."""
     if kind is not ActionKind.PUT or obj.bounds is None:
         return obj.position
-    (x0, y0, _), (x1, y1, z1) = obj.bounds
-    x, y, _ = obj.position
-    return ((x + (x0 + x1) / 2) / 2, (y + (y0 + y1) / 2) / 2, z1 - 0.01)
+    x, y, z = obj.position
+    top = obj.bounds[1][2] - 0.01
+    return (x, y, min(max(top, z), z + 0.6))
 
 
 def _negated_only_unary(goal: Goal) -> frozenset[str]:
