@@ -245,7 +245,6 @@ class _Episode:
         self.path_length = 0.0
         self.inspected: set[str] = set()
         self.failed_objects: Counter[str] = Counter()
-        self.approach_misses: Counter[str] = Counter()
         self.set_down_tried: set[str] = set()
 
     # ----------------------------------------------------------------- perception side
@@ -288,15 +287,6 @@ class _Episode:
             routine.failures += 1
             if routine.failures >= 4 * self.config.max_action_failures:
                 self._give_up(routine, f"blocked while moving: {result.reason}")
-
-    def _missed(self, routine: _Routine) -> None:
-        """An approach ended without its effects (the object not in view, say): the next approach ends at
-        another distance; after ``max_action_failures`` misses the object is given up."""
-        assert routine.target_id is not None
-        self.approach_misses[routine.target_id] += 1
-        if self.approach_misses[routine.target_id] >= self.config.max_action_failures:
-            self.approach_misses[routine.target_id] = 0
-            self.failed_objects[routine.target_id] += 1
 
     def _give_up(self, routine: _Routine, why: str) -> None:
         if routine.primitive is not None and routine.primitive.kind is ActionKind.PUT and routine.step is not None:
@@ -387,8 +377,6 @@ class _Episode:
                 if not self.plan and self.goal_reached(belief):
                     return Action(ActionKind.STOP), self._record("goal reached", replanned)
                 if not self._plan_holds(belief):  # the belief changed what the rest of the plan relied on
-                    if finished.kind == "navigate" and finished.target_id is not None:
-                        self._missed(finished)
                     replanned = self._replan(belief) or replanned
                     self.last_signature = signature
         return Action(ActionKind.ROTATE_LEFT), self._record("idle: turning to look around", replanned)
@@ -518,9 +506,8 @@ class _Episode:
             target = None
         if target is None:
             return _Routine(label, step, "primitive")  # nothing to do in the world: effects are symbolic
-        misses = self.approach_misses[target.id]
-        radius = self.config.approach_distance * (1.0, 0.7, 1.3)[misses % 3]  # another viewpoint each time
-        goal = NavigationGoal(target.position[0], target.position[1], radius, face=target.position)
+        goal = NavigationGoal(target.position[0], target.position[1], self.config.approach_distance,
+                              face=target.position)
         kind = "navigate"
         primitive = _PRIMITIVES.get(_base_name(name))
         if primitive is not None:
