@@ -385,8 +385,14 @@ class _Episode:
         return PlanRecord(self.plan_status, tuple(str(s) for s in self.plan), self.planner_calls, replanned,
                           self.plan_message, subgoal)
 
-    def _replan(self, belief: Belief) -> bool:
+    def _planning_view(self, belief: Belief) -> tuple[dict[str, str], set[Atom]]:
+        """The goal-relevant objects and the state over them that the planner reasons with."""
         objects = {o.id: o.cls for o in self.relevant(belief)}
+        state = {a for a in belief.state if all(x in objects for x in a.args)} | self._unproven(belief, objects)
+        return objects, state
+
+    def _replan(self, belief: Belief) -> bool:
+        objects, state = self._planning_view(belief)
         self.need_plan = False
         if belief.holding is not None and self.failed_objects[belief.holding] >= 2:
             self.plan, self.plan_status, self.plan_message = [], "exploring", f"setting down {belief.holding} first"
@@ -394,7 +400,6 @@ class _Episode:
         if not objects or not self._types_present(objects):
             self.plan, self.plan_status, self.plan_message = [], "exploring", "goal objects not found yet"
             return False
-        state = {a for a in belief.state if all(x in objects for x in a.args)} | self._unproven(belief, objects)
         problem = build_problem(self.domain, objects, state, self.goal)
         before = self.cache.misses
         result: PlanResult = self.cache.solve(self.agent.planner, problem, self.config.planner_timeout)
@@ -402,18 +407,16 @@ class _Episode:
             self.planner_calls += 1
         self.plan_status = result.status.value
         self.plan_message = result.message
-        self.plan = list(result.plan) if result.status is PlanStatus.SOLVED else []
-        if result.status is PlanStatus.SOLVED:
-            self.plan = [s for s in self.plan if s.name != "stop"]
+        solved = result.status is PlanStatus.SOLVED
+        self.plan = [s for s in result.plan if s.name != "stop"] if solved else []
         return True
 
     def _plan_holds(self, belief: Belief) -> bool:
         if not self.plan:
             return False
-        objects = {o.id: o.cls for o in self.relevant(belief)}
+        objects, state = self._planning_view(belief)
         if not all(x in objects for step in self.plan for x in step.args):
             return False
-        state = {a for a in belief.state if all(x in objects for x in a.args)} | self._unproven(belief, objects)
         return plan_still_valid(self.domain, self.plan, objects, state, self.goal)
 
     def _types_present(self, objects: Mapping[str, str]) -> bool:
@@ -508,12 +511,11 @@ class _Episode:
             return _Routine(label, step, "primitive")  # nothing to do in the world: effects are symbolic
         goal = NavigationGoal(target.position[0], target.position[1], self.config.approach_distance,
                               face=target.position)
-        kind = "navigate"
         primitive = _PRIMITIVES.get(_base_name(name))
         if primitive is not None:
             return _Routine(label, step, "primitive", goal=goal, target_id=target.id,
                             primitive=Action(primitive, _aim(primitive, target), target.id))
-        return _Routine(label, step, kind, goal=goal, target_id=target.id)
+        return _Routine(label, step, "navigate", goal=goal, target_id=target.id)
 
     def _routine_action(self, routine: _Routine, belief: Belief, observation: Observation) -> Action | None:
         pose = observation.pose
