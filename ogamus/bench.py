@@ -18,6 +18,7 @@ TARGETS: dict[str, str] = {
     "record": "ogamus.agent.bench:bench_record",
     "recorder": "recorder.bench:bench_record",
     "eval": "ogamus.eval.bench:bench_eval",
+    "memory": "ogamus.eval.memory:bench_memory",
     "mapping": "ogamus.mapping.bench:bench_mapping",
     "perception": "ogamus.perception.bench:bench_perception",
     "planner": "ogamus.planning.bench:bench_planner",

@@ -26,8 +26,11 @@ from typing import Any, Protocol
 
 import numpy as np
 from foxglove_schemas_protobuf.CompressedImage_pb2 import CompressedImage
+from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.reader import SeekingReader
+from mcap.records import Chunk, ChunkIndex, Message
+from mcap.stream_reader import breakup_chunk
 from numpy.typing import NDArray
 
 from ogamus.core import (
@@ -52,7 +55,7 @@ from ogamus.core import (
 from recorder import codec
 from recorder import topics as T
 from recorder.errors import DamagedRecordingError, UnsupportedFormatError
-from recorder.recovery import ScanResult, scan
+from recorder.recovery import ScanResult, _damage_errors, _describe, scan
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 
@@ -101,15 +104,24 @@ class _Source(Protocol):
 
 
 class _IndexedSource:
-    """A finished file, read through its summary; each query opens the file for itself."""
+    """A finished file, read through its summary; each query opens the file for itself.
 
-    def __init__(self, path: Path) -> None:
+    Chunks are read one by one through the chunk index with their CRCs checked: a damaged chunk is skipped
+    (and said in ``problems``, once), the others are still read.
+    """
+
+    def __init__(self, path: Path, problems: list[str]) -> None:
         self.path = path
+        self.problems = problems
+        self._damaged: set[int] = set()
         with open(path, "rb") as stream:
+            _check_summary_crc(stream, path)
             reader = SeekingReader(stream)
             summary = reader.get_summary()
             if summary is None or (not summary.chunk_indexes and summary.statistics is None):
                 raise RecordingError(f"{path}: the file has a footer but no summary")
+            self._summary = summary
+            self._chunks = sorted(summary.chunk_indexes, key=lambda c: (c.message_start_time, c.chunk_start_offset))
             self._metadata = [(m.name, dict(m.metadata)) for m in reader.iter_metadata()]
             counts: dict[str, int] = {}
             if summary.statistics is not None:
@@ -124,16 +136,45 @@ class _IndexedSource:
     def topic_counts(self) -> dict[str, int]:
         return dict(self._counts)
 
+    @property
+    def damaged(self) -> bool:
+        return bool(self._damaged)
+
     def messages(self, topics: frozenset[str] | None, starting_at: int | None,
                  ending_at: int | None) -> Iterator[RecordedMessage]:
+        summary = self._summary
+        wanted = None if topics is None else {cid for cid, ch in summary.channels.items() if ch.topic in topics}
         with open(self.path, "rb") as stream:
-            reader = SeekingReader(stream)
-            for schema, channel, message in reader.iter_messages(
-                topics=None if topics is None else sorted(topics), starting_at=starting_at, ending_at=ending_at,
-                log_time_order=True,
-            ):
-                yield RecordedMessage(channel.topic, "" if schema is None else schema.name, message.sequence,
-                                      message.log_time, message.data)
+            for index in self._chunks:
+                if (starting_at is not None and index.message_end_time < starting_at) or (
+                        ending_at is not None and index.message_start_time > ending_at):
+                    continue
+                if wanted is not None and index.message_index_offsets and not wanted & set(index.message_index_offsets):
+                    continue
+                for message in sorted(self._read_chunk(stream, index), key=lambda m: m.log_time):
+                    if (wanted is not None and message.channel_id not in wanted) or (
+                            starting_at is not None and message.log_time < starting_at) or (
+                            ending_at is not None and message.log_time > ending_at):
+                        continue
+                    channel = summary.channels.get(message.channel_id)
+                    if channel is None:
+                        continue  # cannot happen in a CRC-checked chunk of ours; never guess a topic
+                    schema = summary.schemas.get(channel.schema_id)
+                    yield RecordedMessage(channel.topic, "" if schema is None else schema.name, message.sequence,
+                                          message.log_time, message.data)
+
+    def _read_chunk(self, stream: Any, index: ChunkIndex) -> list[Message]:
+        try:
+            stream.seek(index.chunk_start_offset + 1 + 8)  # past the record's opcode and length
+            records = breakup_chunk(Chunk.read(ReadDataStream(stream)), validate_crc=True)
+        except _damage_errors() as exc:
+            offset = index.chunk_start_offset
+            if offset not in self._damaged:
+                self._damaged.add(offset)
+                self.problems.append(f"skipped the damaged chunk at byte {offset} (log times {index.message_start_time}"
+                                     f"..{index.message_end_time} ns; {_describe(exc)}): its steps are lost")
+            return []
+        return [r for r in records if isinstance(r, Message)]
 
 
 class _ScannedSource:
@@ -283,7 +324,7 @@ class EpisodeReader:
         recovered = False
         if _ends_with_magic(self.path):
             try:
-                source = _IndexedSource(self.path)
+                source = _IndexedSource(self.path, problems)
             except (McapError, RecordingError, struct.error, ValueError) as exc:
                 problems.append(f"the summary cannot be read ({type(exc).__name__}: {exc}); read front to back")
                 source, recovered = self._scan(problems), True
@@ -301,6 +342,8 @@ class EpisodeReader:
         lost = f"; {found.file_size - found.intact_bytes} trailing bytes unreadable" if found.stopped_by else ""
         dropped = (f"; dropped the partly written step(s) {', '.join(map(str, found.dropped_steps))}"
                    if found.dropped_steps else "")
+        if found.damaged_chunks:
+            dropped += f"; skipped {len(found.damaged_chunks)} damaged chunk(s): {'; '.join(found.damaged_chunks)}"
         problems.append(f"recovered {len(found.complete_steps)} complete step(s) from the intact prefix{lost}{dropped}"
                         + (f" (stopped at {found.stopped_by})" if found.stopped_by else ""))
         return _ScannedSource(found)
@@ -386,11 +429,21 @@ class EpisodeReader:
                                      end_step=end_step):
             if message.step != current:
                 if group and current is not None:
-                    yield self._assemble(current, group)
+                    yield from self._assembled(current, group)
                 group, current = {}, message.step
             group[message.topic] = message
         if group and current is not None:
-            yield self._assemble(current, group)
+            yield from self._assembled(current, group)
+
+    def _assembled(self, step: int, group: Mapping[str, RecordedMessage]) -> Iterator[StepRecord]:
+        """The step, or nothing when a damaged chunk took part of it (that loss is already in ``problems``)."""
+        source = self._load().source
+        if isinstance(source, _IndexedSource) and source.damaged and not all(t in group for t in T.REQUIRED_TOPICS):
+            note = f"step {step} lost part of its messages to a damaged chunk and was left out"
+            if note not in self._load().problems:
+                self._load().problems.append(note)
+            return
+        yield self._assemble(step, group)
 
     def __iter__(self) -> Iterator[StepRecord]:
         return self.steps()
@@ -414,6 +467,7 @@ class EpisodeReader:
         """Problems found: those at opening, inconsistent message counts, gaps; ``deep`` also decodes every
         message, validates every JSON message against its shipped schema and assembles every step."""
         loaded = self._load()
+        deep_problems = self._deep_check() if deep else []  # first: reading every chunk may find damage
         problems = list(loaded.problems)
         steps = [s for s, _ in loaded.index]
         if steps and steps != list(range(steps[0], steps[0] + len(steps))):
@@ -433,9 +487,7 @@ class EpisodeReader:
                 f"{t} {counts.get(t, 0)}" for t in T.GROUND_TRUTH_TOPICS))
         if T.METADATA_STEPS not in loaded.metadata and not loaded.recovered:
             problems.append(f"no {T.METADATA_STEPS!r} index: seeking reads every /action message")
-        if deep:
-            problems.extend(self._deep_check())
-        return problems
+        return problems + deep_problems
 
     def _deep_check(self) -> list[str]:
         from recorder.jsonschemas import validate
@@ -500,6 +552,15 @@ class EpisodeReader:
         for topic in T.REQUIRED_TOPICS:
             if topic not in group:
                 raise RecordingError(f"{self.path}: step {step} has no {topic} message: the step is incomplete")
+        try:
+            return self._decode_step(step, group)
+        except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
+            if isinstance(exc, RecordingError):
+                raise
+            raise RecordingError(f"{self.path}: step {step} does not decode ({type(exc).__name__}: {exc}); the "
+                                 f"messages do not follow the recording's schemas") from exc
+
+    def _decode_step(self, step: int, group: Mapping[str, RecordedMessage]) -> StepRecord:
 
         def payload(topic: str) -> dict[str, Any]:
             return codec.load_json(group[topic].data, topic)
@@ -534,6 +595,34 @@ class EpisodeReader:
             plan=PlanRecord.from_dict(payload(T.TOPIC_PLAN)["plan"]) if T.TOPIC_PLAN in group else None,
             action=action, result=result,
         )
+
+
+_FOOTER_SIZE = 1 + 8 + 8 + 8 + 4  # opcode, length, summary_start, summary_offset_start, summary_crc
+
+
+def _check_summary_crc(stream: Any, path: Path) -> None:
+    """Raise ``RecordingError`` when the footer's summary CRC does not match: the index cannot be trusted then
+    (``SeekingReader`` does not check it), and the caller reads the file front to back instead."""
+    import zlib
+
+    stream.seek(0, os.SEEK_END)
+    size = stream.tell()
+    footer_at = size - len(MCAP_MAGIC) - _FOOTER_SIZE
+    if footer_at < len(MCAP_MAGIC):
+        raise RecordingError(f"{path}: too short for a footer")
+    stream.seek(footer_at)
+    footer = stream.read(_FOOTER_SIZE)
+    summary_start, _, crc = struct.unpack("<QQI", footer[9:])
+    if footer[0] != 0x02 or not 0 <= summary_start <= footer_at:
+        raise RecordingError(f"{path}: the footer record is damaged")
+    if crc == 0 or summary_start == 0:
+        stream.seek(0)
+        return  # the writer did not compute one
+    stream.seek(summary_start)
+    summary = stream.read(footer_at + _FOOTER_SIZE - 4 - summary_start)
+    stream.seek(0)
+    if zlib.crc32(summary) != crc:
+        raise RecordingError(f"{path}: the summary section fails its CRC check (damaged index)")
 
 
 def _ends_with_magic(path: Path) -> bool:

@@ -2,9 +2,11 @@
 
 A recording without a footer (the writer was killed) has no summary, so ``SeekingReader`` cannot open
 it. The file is read front to back instead (``mcap.stream_reader.StreamReader``, the reader under
-``NonSeekingReader``, which also yields the metadata records): every intact chunk is kept, reading stops
-at the first truncated or damaged record (``EndOfFile``, a CRC mismatch, a torn ZSTD frame), and the
-messages of a step whose closing ``/action`` message is missing are dropped, so only whole steps remain.
+``NonSeekingReader``, which also yields the metadata records): every intact chunk is kept. A chunk whose
+framing is intact but whose content is damaged (a CRC mismatch, a torn ZSTD frame) is skipped and reading
+goes on with the next record; reading stops at the first record that cannot be framed (``EndOfFile``, a
+bad length). The messages of a step whose closing ``/action`` message is missing are dropped, and so is a
+step that began in a skipped chunk, so only whole steps remain.
 """
 
 from __future__ import annotations
@@ -50,6 +52,8 @@ class ScanResult:
     intact_bytes: int = 0  # offset just past the last intact record
     had_footer: bool = False
     stopped_by: str = ""  # what ended reading early ("" when the file ended with its footer)
+    damaged_chunks: list[str] = field(default_factory=list)  # chunks skipped: where and why
+    damaged_bytes: int = 0  # bytes of the skipped chunks (inside the intact part)
 
     def topic(self, message: Message) -> str:
         return self.channels[message.channel_id].topic
@@ -63,26 +67,35 @@ def scan(path: str | os.PathLike[str]) -> ScanResult:
     source = Path(path)
     result = ScanResult(source, source.stat().st_size)
     damage = _damage_errors()
-    raw: list[Message] = []
+    raw: list[_Placed] = []
+    chunk = -1  # ordinal of the chunk being read
+    damaged: set[int] = set()
     with open(source, "rb") as stream:
         records: Iterator[Any] = StreamReader(stream, emit_chunks=True).records
         while True:
             position = stream.tell()
             try:
                 record = next(records)
-                inner = breakup_chunk(record, validate_crc=True) if isinstance(record, Chunk) else [record]
             except StopIteration:
                 break
             except damage as exc:
                 if result.header is None:
                     raise DamagedRecordingError(f"{source}: not a readable MCAP file ({type(exc).__name__}: "
                                                 f"{exc})") from exc
-                kind = type(exc)
-                name = kind.__name__ if kind.__module__ == "builtins" else f"{kind.__module__}.{kind.__name__}"
-                detail = f": {exc}" if str(exc) else ""
-                result.stopped_by = f"{name}{detail} in the record at byte {position} of {result.file_size}"
+                result.stopped_by = f"{_describe(exc)} in the record at byte {position} of {result.file_size}"
                 break
-            for item in inner:
+            inner = [record]
+            if isinstance(record, Chunk):
+                chunk += 1
+                try:
+                    inner = list(breakup_chunk(record, validate_crc=True))
+                except damage as exc:  # the framing held: skip this chunk, read on
+                    damaged.add(chunk)
+                    result.damaged_chunks.append(f"the chunk at bytes {position}..{stream.tell()} ({_describe(exc)})")
+                    result.damaged_bytes += stream.tell() - position
+                    result.intact_bytes = stream.tell()
+                    continue
+            for index, item in enumerate(inner):
                 if isinstance(item, Header):
                     result.header = item
                 elif isinstance(item, Schema):
@@ -93,22 +106,49 @@ def scan(path: str | os.PathLike[str]) -> ScanResult:
                     if item.channel_id not in result.channels:
                         raise DamagedRecordingError(f"{source}: a message on channel {item.channel_id} comes before "
                                                     f"that channel is defined")
-                    raw.append(item)
+                    raw.append(_Placed(item, chunk, index))
                 elif isinstance(item, Metadata):
                     result.metadata.append(item)
                 elif isinstance(item, Footer):
                     result.had_footer = True
             result.intact_bytes = stream.tell()
-    _keep_complete_steps(result, raw)
+    _keep_complete_steps(result, raw, damaged)
     return result
 
 
-def _keep_complete_steps(result: ScanResult, raw: list[Message]) -> None:
+@dataclass(frozen=True)
+class _Placed:
+    """A message and where it was read: the ordinal of its chunk and its index inside it."""
+
+    message: Message
+    chunk: int
+    index: int
+
+
+def _describe(exc: BaseException) -> str:
+    kind = type(exc)
+    name = kind.__name__ if kind.__module__ == "builtins" else f"{kind.__module__}.{kind.__name__}"
+    return f"{name}: {exc}" if str(exc) else name
+
+
+def _keep_complete_steps(result: ScanResult, raw: list[_Placed], damaged: set[int]) -> None:
+    """Steps with their ``/action``; after a skipped chunk, a step whose first message opens the next chunk
+    may have begun in the skipped one, so it is kept only if it has every topic the unsuspected steps share."""
     action_channels = {cid for cid, ch in result.channels.items() if ch.topic == T.TOPIC_ACTION}
-    complete = {m.sequence for m in raw if m.channel_id in action_channels}
-    result.messages = [m for m in raw if m.sequence in complete]
-    result.dropped_messages = len(raw) - len(result.messages)
-    result.dropped_steps = sorted({m.sequence for m in raw} - complete)
+    complete = {p.message.sequence for p in raw if p.message.channel_id in action_channels}
+    first: dict[int, _Placed] = {}
+    topics: dict[int, set[str]] = {}
+    for placed in raw:
+        first.setdefault(placed.message.sequence, placed)
+        topics.setdefault(placed.message.sequence, set()).add(result.channels[placed.message.channel_id].topic)
+    suspect = {step for step, p in first.items() if p.index == 0 and p.chunk - 1 in damaged}
+    trusted = [topics[s] for s in complete - suspect]
+    shared = set.intersection(*trusted) if trusted else set(T.REQUIRED_TOPICS)
+    complete -= {s for s in suspect if not shared <= topics[s]}
+    messages = [p.message for p in raw]
+    result.messages = [m for m in messages if m.sequence in complete]
+    result.dropped_messages = len(messages) - len(result.messages)
+    result.dropped_steps = sorted(set(topics) - complete)
     result.complete_steps = sorted(complete)
 
 
@@ -129,17 +169,23 @@ class RecoveryReport:
     bytes_intact: int
     stopped_by: str
     result_recovered: bool  # the episode result record was in the intact part
+    damaged_chunks: tuple[str, ...] = ()  # chunks skipped inside the intact part: where and why
+    damaged_bytes: int = 0
 
     @property
     def bytes_lost(self) -> int:
-        return self.bytes_total - self.bytes_intact
+        return self.bytes_total - self.bytes_intact + self.damaged_bytes
 
     def describe(self) -> str:
-        if self.was_complete:
+        if self.was_complete and not self.damaged_chunks:
             return f"{self.source} was complete: {self.steps_recovered} steps copied to {self.output}"
         kept = (f"steps {self.first_step}..{self.last_step} ({self.steps_recovered})" if self.steps_recovered
                 else "no complete step")
-        lost = [f"{self.bytes_lost} trailing bytes" if self.bytes_lost else "", "the summary and index"]
+        trailing = self.bytes_total - self.bytes_intact
+        lost = [f"{trailing} trailing bytes" if trailing else "", "" if self.was_complete else "the summary and index"]
+        if self.damaged_chunks:
+            lost.append(f"{len(self.damaged_chunks)} damaged chunk(s) of {self.damaged_bytes} bytes: "
+                        + "; ".join(self.damaged_chunks))
         if self.dropped_steps:
             lost.append(f"the partly written step(s) {', '.join(map(str, self.dropped_steps))} "
                         f"({self.dropped_messages} messages)")
@@ -154,7 +200,8 @@ class RecoveryReport:
                 "messages_recovered": self.messages_recovered, "dropped_steps": list(self.dropped_steps),
                 "dropped_messages": self.dropped_messages, "bytes_total": self.bytes_total,
                 "bytes_intact": self.bytes_intact, "bytes_lost": self.bytes_lost, "stopped_by": self.stopped_by,
-                "result_recovered": self.result_recovered, "description": self.describe()}
+                "result_recovered": self.result_recovered, "damaged_chunks": list(self.damaged_chunks),
+                "damaged_bytes": self.damaged_bytes, "description": self.describe()}
 
 
 def default_output(path: Path) -> Path:
@@ -183,6 +230,7 @@ def recover(path: str | os.PathLike[str], out_path: str | os.PathLike[str] | Non
         messages_recovered=len(found.messages), dropped_steps=tuple(found.dropped_steps),
         dropped_messages=found.dropped_messages, bytes_total=found.file_size, bytes_intact=found.intact_bytes,
         stopped_by=found.stopped_by, result_recovered=result_recovered,
+        damaged_chunks=tuple(found.damaged_chunks), damaged_bytes=found.damaged_bytes,
     )
     _rewrite(found, output, report)
     return report
@@ -198,7 +246,7 @@ def _rewrite(found: ScanResult, output: Path, report: RecoveryReport) -> None:
             for record in found.metadata:
                 if record.name not in (T.METADATA_STEPS, T.METADATA_RECOVERY):
                     sink.metadata(record.name, record.metadata)
-            if not found.had_footer:
+            if not found.had_footer or found.damaged_chunks:
                 sink.metadata(T.METADATA_RECOVERY, {"source": found.path.name, "json": _recovery_json(report)})
             sink.end_step()
             index: list[tuple[int, int]] = []

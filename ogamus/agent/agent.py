@@ -15,14 +15,14 @@ import time
 from collections import Counter, deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
 from ogamus.belief.anchoring import AnchoringConfig
 from ogamus.belief.state import StateConfig
 from ogamus.core.classes import OPENABLE, PICKUPABLE, RECEPTACLE
-from ogamus.core.errors import ConfigError
+from ogamus.core.errors import ConfigError, OgamusError, PluginError
 from ogamus.core.types import (
     Action,
     ActionKind,
@@ -37,6 +37,7 @@ from ogamus.core.types import (
     Observer,
     PlanRecord,
     StepRecord,
+    Vec3,
 )
 from ogamus.mapping import EXPLORERS, MapConfig, NavigationGoal, Navigator, OccupancyMap, look_around_actions
 from ogamus.perception.pipeline import PerceptionPipeline, PipelineConfig
@@ -52,8 +53,18 @@ from ogamus.planning import (
     plan_still_valid,
 )
 
+_T = TypeVar("_T")
+
 # predicates that change with every move of the agent: they do not make a new plan necessary
 VOLATILE_PREDICATES: frozenset[str] = frozenset({"close_to", "viewing"})
+# arrivals at an object with the object not in view, in a row, before the object is given up once
+UNSEEN_ARRIVALS_TO_GIVE_UP = 5
+VIEWPOINT_RADIUS = 0.3  # metres round a chosen standing point
+CLOSE_ENOUGH = 1.4  # metres from the camera to an approached object's box (close_to holds within 1.5)
+SMALL_OBJECT = 0.2  # metres: estimated footprint below which an object is approached to SMALL_APPROACH
+SMALL_APPROACH = 0.7
+PUT_CLEARANCE = 0.1  # metres between a Put's target point and the things already standing there
+PUT_SHIFT = 0.35  # metres: how far a Put's target point may move away from above the object's seen face
 
 
 @dataclass(frozen=True)
@@ -128,6 +139,7 @@ class _Routine:
     done: bool = False  # the primitive succeeded
     faced: bool = False
     failures: int = 0
+    viewpoint: bool = False  # goal is a chosen standing point, not a disk round the target
 
 
 class Agent:
@@ -246,6 +258,12 @@ class _Episode:
         self.inspected: set[str] = set()
         self.failed_objects: Counter[str] = Counter()
         self.set_down_tried: set[str] = set()
+        self.unseen_arrivals: Counter[str] = Counter()
+        self.put_to_check: tuple[str, str] | None = None  # (item, receptacle) of the plan's last Put
+        self.put_misses: Counter[str] = Counter()  # Puts on a receptacle that landed on something else
+        self.failed_from: dict[str, tuple[float, float]] = {}  # where the agent stood when it gave up on an object
+        self.pose: tuple[float, float] = (0.0, 0.0)
+        self.camera_height = 1.5
 
     # ----------------------------------------------------------------- perception side
 
@@ -272,6 +290,8 @@ class _Episode:
         if routine.primitive is not None and action.kind is routine.primitive.kind:
             if result.success:
                 routine.done = True
+                if action.kind is ActionKind.PUT and routine.step is not None:
+                    self.put_to_check = (routine.step.args[0], routine.step.args[-1])
                 return
             routine.failures += 1
             routine.queue.clear()
@@ -288,6 +308,35 @@ class _Episode:
             if routine.failures >= 4 * self.config.max_action_failures:
                 self._give_up(routine, f"blocked while moving: {result.reason}")
 
+    def _arrived(self, target_id: str, belief: Belief) -> None:
+        """An approach ended. Arriving again and again without the object in view and close means it is
+        not where we think (or hidden from there): the plan would send us back for ever. A detector that misses it
+        now and then (noisy, learned) is not given up on: the count restarts whenever the object is seen."""
+        if {Atom("viewing", (target_id,)), Atom("close_to", (target_id,))} <= belief.state:
+            self.unseen_arrivals[target_id] = 0
+            return
+        self.unseen_arrivals[target_id] += 1
+        if self.unseen_arrivals[target_id] >= UNSEEN_ARRIVALS_TO_GIVE_UP:
+            self.unseen_arrivals[target_id] = 0
+            self.failed_objects[target_id] += 1
+            self.failed_from[target_id] = self.pose
+            self.plan_message = f"gave up on {target_id}: not in view on arrival"
+
+    def _check_put(self, belief: Belief) -> None:
+        """After a Put, perception says where the object is. Not on the receptacle we aimed at (it landed
+        on a plate there, or on the counter beside the sink): aim elsewhere next time, and after
+        repeated misses try another receptacle."""
+        assert self.put_to_check is not None
+        item, receptacle = self.put_to_check
+        self.put_to_check = None
+        if any(Atom(p, (item, receptacle)) in belief.state for p in ("on", "inside")):
+            return
+        self.put_misses[receptacle] += 1
+        self.failed_objects[receptacle] += 1
+        self.failed_from[receptacle] = self.pose
+        self.plan_message = f"{item} did not land on {receptacle}"
+        self.plan, self.routine, self.need_plan = [], None, True
+
     def _give_up(self, routine: _Routine, why: str) -> None:
         if routine.primitive is not None and routine.primitive.kind is ActionKind.PUT and routine.step is not None:
             # it may not fit there: blame the carried object first (set it down, try another instance),
@@ -295,6 +344,7 @@ class _Episode:
             self.failed_objects[routine.step.args[0]] += 2
         if routine.target_id is not None:
             self.failed_objects[routine.target_id] += 1
+            self.failed_from[routine.target_id] = self.pose
         elif routine.step is None and routine.goal is not None:
             self.explorer.mark_unreachable(routine.goal)
         self.plan_message = f"gave up on {routine.label}: {why}"
@@ -350,7 +400,16 @@ class _Episode:
 
     def decide(self, observation: Observation, belief: Belief) -> tuple[Action, PlanRecord]:
         replanned = False
+        self.pose = (observation.pose.x, observation.pose.y)
+        self.camera_height = observation.pose.z
+        just_put = observation.last_action is not None and observation.last_action.kind is ActionKind.PUT
+        if not just_put and self.put_to_check is not None:
+            self._check_put(belief)
         if self.goal_reached(belief):
+            if just_put and self.put_to_check is not None:
+                # the Put's effect is what we meant, not yet what we saw: look once more before stopping
+                tilt = ActionKind.LOOK_DOWN if observation.pose.horizon < 60.0 - 1e-6 else ActionKind.LOOK_UP
+                return Action(tilt), self._record("looking where the put object landed", replanned)
             return Action(ActionKind.STOP), self._record("goal reached", replanned)
         signature = self.signature(belief)
         exploring = self.routine is not None and self.routine.step is None
@@ -371,6 +430,8 @@ class _Episode:
             if self.routine is None:  # given up inside: the plan is gone, replan next time round
                 continue
             finished, self.routine = current, None
+            if finished.kind == "navigate" and finished.target_id is not None and finished.step is not None:
+                self._arrived(finished.target_id, belief)
             if finished.step is not None:
                 if self.plan and self.plan[0] == finished.step:
                     self.plan.pop(0)
@@ -402,7 +463,11 @@ class _Episode:
             return False
         problem = build_problem(self.domain, objects, state, self.goal)
         before = self.cache.misses
-        result: PlanResult = self.cache.solve(self.agent.planner, problem, self.config.planner_timeout)
+        result = _guarded("planner", self.config.planner, belief.step,
+                          lambda: self.cache.solve(self.agent.planner, problem, self.config.planner_timeout))
+        if not isinstance(result, PlanResult):
+            raise PluginError(f"planner {self.config.planner!r} returned {type(result).__name__} at step "
+                              f"{belief.step}, expected a PlanResult")
         if self.cache.misses != before:
             self.planner_calls += 1
         self.plan_status = result.status.value
@@ -428,13 +493,11 @@ class _Episode:
             return drop
         if self.plan:
             return self._compile(self.plan[0], belief)
-        inspect = self._receptacle_to_inspect(belief, observation, closed_only=True, within=4.0)
-        if inspect is not None:
-            return inspect
-        goal = self.explorer.next_goal(self.grid, belief, observation.pose, self.rng)
+        goal = _guarded("explorer", self.config.explorer, observation.step,
+                        lambda: self.explorer.next_goal(self.grid, belief, observation.pose, self.rng))
         if goal is None or goal.label.startswith("random"):
             # the map holds no frontier: small goal objects may still sit unseen on or in furniture
-            inspect = self._receptacle_to_inspect(belief, observation, closed_only=False, within=math.inf)
+            inspect = self._receptacle_to_inspect(belief, observation)
             if inspect is not None:
                 return inspect
         if goal is None:
@@ -469,10 +532,11 @@ class _Episode:
         back = [Action(ActionKind.LOOK_DOWN if tilt > 0 else ActionKind.LOOK_UP) for _ in range(abs(tilt))]
         return [*up, *look_around_actions(observation.intrinsics), *back]
 
-    def _receptacle_to_inspect(
-        self, belief: Belief, observation: Observation, *, closed_only: bool, within: float
-    ) -> _Routine | None:
-        """While a small goal object is missing, look closely at furniture it may rest on, or open what may hide it."""
+    def _receptacle_to_inspect(self, belief: Belief, observation: Observation) -> _Routine | None:
+        """While a small goal object is missing, look closely at furniture it may rest on, or open what may hide it.
+
+        Only once the map holds no frontier: whatever stands in the open is seen sooner by exploring
+        than by opening every cabinet on the way."""
         missing = self.goal_types - {o.cls for o in self.relevant(belief)}
         if not missing & PICKUPABLE:
             return None  # only small things hide on or in furniture
@@ -484,8 +548,7 @@ class _Episode:
         candidates = [
             o for o in self.confirmed(belief)
             if o.cls in RECEPTACLE and o.id not in self.inspected and self.failed_objects[o.id] < 2
-            and (closed(o) if closed_only else True) and not (closed(o) and belief.holding is not None)
-            and math.dist(o.position[:2], (pose.x, pose.y)) <= within
+            and not (closed(o) and belief.holding is not None)
         ]
         if not candidates:
             return None
@@ -509,13 +572,46 @@ class _Episode:
             target = None
         if target is None:
             return _Routine(label, step, "primitive")  # nothing to do in the world: effects are symbolic
-        goal = NavigationGoal(target.position[0], target.position[1], self.config.approach_distance,
-                              face=target.position)
+        # close_to is measured from the camera: a low thing needs a nearer stand than a thing at eye level
+        top = target.bounds[1][2] if target.bounds is not None else target.position[2]
+        below = max(0.0, self.camera_height - top)
+        radius = min(self.config.approach_distance, max(0.5, math.sqrt(max(0.0, CLOSE_ENOUGH**2 - below**2))))
+        if target.bounds is not None and max(np.subtract(target.bounds[1][:2], target.bounds[0][:2])) < SMALL_OBJECT:
+            radius = min(radius, SMALL_APPROACH)  # a pen a metre away covers too few pixels to be detected
+        goal = NavigationGoal(target.position[0], target.position[1], radius, face=target.position)
+        # after a failure, try from another side: what hid the object or kept it out of reach may not there
+        viewpoint = self._other_viewpoint(target) if target.id in self.failed_from else None
+        if viewpoint is not None:
+            goal = NavigationGoal(viewpoint[0], viewpoint[1], VIEWPOINT_RADIUS, face=target.position)
         primitive = _PRIMITIVES.get(_base_name(name))
         if primitive is not None:
             return _Routine(label, step, "primitive", goal=goal, target_id=target.id,
-                            primitive=Action(primitive, _aim(primitive, target), target.id))
-        return _Routine(label, step, "navigate", goal=goal, target_id=target.id)
+                            primitive=Action(primitive, _aim(primitive, target, belief, self.put_misses[target.id]),
+                                             target.id),
+                            viewpoint=viewpoint is not None)
+        return _Routine(label, step, "navigate", goal=goal, target_id=target.id, viewpoint=viewpoint is not None)
+
+    def _other_viewpoint(self, target: ObjectBelief) -> tuple[float, float] | None:
+        """A free, mapped standing point near ``target``, seen from a bearing at least 60 degrees away from
+        the one we failed from; the nearest such point to the agent. None when the map has none."""
+        tx, ty = target.position[0], target.position[1]
+        fx, fy = self.failed_from[target.id]
+        failed_bearing = math.atan2(fy - ty, fx - tx)
+        free = self.grid.free_mask() & self.grid.traversable(unknown_is_free=False)
+        best: tuple[float, tuple[float, float]] | None = None
+        for k in range(12):
+            bearing = k * math.pi / 6.0
+            if abs((bearing - failed_bearing + math.pi) % (2.0 * math.pi) - math.pi) < math.radians(60.0):
+                continue
+            for distance in (0.75, 1.0, 1.25):
+                point = (tx + distance * math.cos(bearing), ty + distance * math.sin(bearing))
+                cell = self.grid.world_to_cell(*point)
+                if not self.grid.contains(cell) or not free[cell]:
+                    continue
+                cost = math.dist(point, self.pose)
+                if best is None or cost < best[0]:
+                    best = (cost, point)
+        return best[1] if best is not None else None
 
     def _routine_action(self, routine: _Routine, belief: Belief, observation: Observation) -> Action | None:
         pose = observation.pose
@@ -526,10 +622,14 @@ class _Episode:
         if routine.target_id is not None:
             try:  # follow the latest estimate of the object
                 obj = belief.object(routine.target_id)
-                if routine.goal is not None:
+                if routine.goal is not None and routine.viewpoint:
+                    routine.goal = replace(routine.goal, face=obj.position)
+                elif routine.goal is not None:
                     routine.goal = replace(routine.goal, x=obj.position[0], y=obj.position[1], face=obj.position)
                 if routine.primitive is not None:
-                    routine.primitive = Action(routine.primitive.kind, _aim(routine.primitive.kind, obj), obj.id)
+                    kind = routine.primitive.kind
+                    attempt = routine.failures + self.put_misses[obj.id]
+                    routine.primitive = Action(kind, _aim(kind, obj, belief, attempt), obj.id)
             except KeyError:
                 return None
         if routine.goal is not None and not routine.faced:
@@ -559,15 +659,55 @@ _PRIMITIVES: dict[str, ActionKind] = {
 }
 
 
-def _aim(kind: ActionKind, obj: ObjectBelief) -> tuple[float, float, float]:
+def _aim(kind: ActionKind, obj: ObjectBelief, belief: Belief, attempt: int = 0) -> tuple[float, float, float]:
     """Where to point a manipulation. ``position`` lies on the visible face of an object; a Put there
     would hit the drawer under a sink or the lower shelf of a table, so a Put aims at the top of the
-    estimated box above that face (at most 0.6 m up: a noisy box may take in the wall behind)."""
-    if kind is not ActionKind.PUT or obj.bounds is None:
+    estimated box above that face (at most 0.6 m up: a noisy box may take in the wall behind), and
+    first away from the things known to stand on it (a Put at a plate on the table lands on the plate),
+    but no farther than ``PUT_SHIFT`` from above the seen face. A retry aims straight above the face,
+    a second retry at the face itself: the box may be wrong."""
+    if kind is not ActionKind.PUT or obj.bounds is None or attempt >= 2:
         return obj.position
     x, y, z = obj.position
-    top = obj.bounds[1][2] - 0.01
-    return (x, y, min(max(top, z), z + 0.6))
+    (x0, y0, _), (x1, y1, top) = obj.bounds
+    height = min(max(top - 0.01, z), z + 0.6)
+    if attempt == 1:
+        return (x, y, height)
+    others = [
+        o.bounds for o in belief.objects
+        if o.id != obj.id and o.id != belief.holding and o.bounds is not None
+        and o.bounds[1][2] >= height - 0.05 and o.bounds[0][2] <= height + 0.3
+        and o.bounds[0][0] <= x1 and o.bounds[1][0] >= x0 and o.bounds[0][1] <= y1 and o.bounds[1][1] >= y0
+    ]
+    if not others:
+        return (x, y, height)
+    xs = np.linspace(x0 + 0.2 * (x1 - x0), x1 - 0.2 * (x1 - x0), 7)
+    ys = np.linspace(y0 + 0.2 * (y1 - y0), y1 - 0.2 * (y1 - y0), 7)
+    best: tuple[float, float, float] | None = None
+    for px in xs:
+        for py in ys:
+            clearance = min(_outside(float(px), float(py), b) for b in others)
+            if clearance < PUT_CLEARANCE or math.dist((px, py), (x, y)) > PUT_SHIFT:
+                continue
+            key = (math.dist((px, py), (x, y)), float(px), float(py))
+            best = key if best is None or key < best else best
+    return (x, y, height) if best is None else (best[1], best[2], height)
+
+
+def _outside(x: float, y: float, bounds: tuple[Vec3, Vec3]) -> float:
+    """Horizontal distance from (x, y) to a box's footprint (0 inside)."""
+    (x0, y0, _), (x1, y1, _) = bounds
+    return math.hypot(max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1))
+
+
+def _guarded(kind: str, name: str, step: int, call: Callable[[], _T]) -> _T:
+    """``call()``, with a plug-in's own exception turned into a ``PluginError`` naming it and the step."""
+    try:
+        return call()
+    except OgamusError:
+        raise
+    except Exception as exc:
+        raise PluginError(f"{kind} {name!r} raised at step {step}: {type(exc).__name__}: {exc}") from exc
 
 
 def _negated_only_unary(goal: Goal) -> frozenset[str]:

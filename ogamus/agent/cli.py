@@ -60,7 +60,7 @@ def run_command(args: argparse.Namespace) -> int:
     if args.tasks is not None and args.goal is not None:
         raise ConfigError("give either --tasks FILE or --domain/--goal, not both")
     if args.tasks is not None:
-        specs = load_tasks(args.tasks)
+        specs = load_tasks(args.tasks, check_starts=True)
     elif args.goal is not None:
         specs = [single_episode(args.domain or "on", args.goal, args.layout, args.seed, args.max_steps)]
     else:
@@ -80,6 +80,9 @@ def run_command(args: argparse.Namespace) -> int:
         print(report.table())
         if args.record is not None:
             print(f"recordings: {args.record}/ (manifest.json lists them)")
+        if report.reused:
+            print(f"{len(report.reused)} episode(s) not run again: their finished recordings in {args.record}/ "
+                  f"were reused (delete those files to run them anew)")
     return 0
 
 
@@ -90,7 +93,7 @@ def demo_command(args: argparse.Namespace) -> int:
 
     specs = load_tasks(args.tasks)[args.episode : args.episode + 1]
     record_dir = args.out / "recordings"
-    report = run_episodes(specs, AgentConfig(), record=record_dir, progress=True)
+    report = run_episodes(specs, AgentConfig(), record=record_dir, progress=True, resume=False)  # a demo runs anew
     print(report.table())
     recording = record_dir / report.files[0] if report.files else None
     print(f"recording:  {recording}")

@@ -11,13 +11,16 @@ Rules, in order, for one frame:
 3. **Truncated detections** (box touching the image border; needs ``camera`` and ``intrinsics``) show
    only part of their object, so the mean point of the box centre is biased toward the visible part
    and would drag positions, split objects and merge neighbours (stacked drawers, cabinets in a
-   row). They neither move nor create objects and do not count as sightings; they only *refresh*
+   row). They neither move nor create objects; they only *refresh*
    an existing object of their class (``seen_now``, ``bbox``, ``last_seen``, score), so that a fridge
    filling the view while the agent opens it is still ``viewing``: the object whose projected box
    covers at least ``truncated_coverage`` of the detection box and whose position is within
    ``truncated_reach`` (large objects) or ``merge_distance * 2.5`` (pickupables) of the detection
-   point, nearest first. So an object gets its symbol only once it is seen whole: creating objects
-   from truncated boxes (tried) multiplied the symbols of large furniture several times over.
+   point, nearest first. A refresh at a later step confirms a once-seen object (two sightings) when
+   it is the only symbol of its class, and counts no further. So an object gets its symbol only once
+   it is seen whole: creating objects from truncated boxes (tried) multiplied the symbols of large
+   furniture several times over. The one exception: a large class with no symbol yet gets one from a
+   truncated box (a bed seen from beside it never fits the view), so at most one extra per class.
 4. **Merging** (the paper's rule): a detection merges into an existing object of its class whose
    position is within ``merge_distance`` (0.20 m). Large objects (every class that is not
    pickupable: fridges, countertops, tables, cabinets ...) seen from different viewpoints yield
@@ -194,16 +197,20 @@ def anchor(
         taken_candidates.add(c_idx)
         taken_objects.add(o_idx)
         cand = candidates[c_idx]
-        result[o_idx] = _refresh(result[o_idx], cand, step) if cand.index in truncated else _merge(
-            result[o_idx], cand, step
-        )
+        if cand.index in truncated:
+            # the only symbol of its class: a partial view again confirms it (a bed never seen whole);
+            # among several, a partial view may be any of them, and confirming would keep false ones
+            alone = sum(o.cls == result[o_idx].cls for o in result) == 1
+            result[o_idx] = _refresh(result[o_idx], cand, step, confirm=alone)
+        else:
+            result[o_idx] = _merge(result[o_idx], cand, step)
 
     for c_idx, cand in enumerate(candidates):
         if c_idx in taken_candidates:
             continue
-        if cand.index in truncated:
-            continue
         det = cand.detection
+        if cand.index in truncated and (not is_large(det.cls) or any(o.cls == det.cls for o in result)):
+            continue  # a class never seen whole still gets one symbol (a bed seen from beside it fills the view)
         result.append(ObjectBelief(
             id=next_object_id(det.cls, result), cls=det.cls, position=cand.position, size=size_of(cand.bounds),
             sightings=1, score=det.score, first_seen=step, last_seen=step, bbox=det.bbox, seen_now=True,
@@ -276,9 +283,11 @@ def _update_held(
     return [c for c in candidates if c.index not in dropped]
 
 
-def _refresh(obj: ObjectBelief, cand: _Candidate, step: int) -> ObjectBelief:
+def _refresh(obj: ObjectBelief, cand: _Candidate, step: int, confirm: bool) -> ObjectBelief:
+    # seen again at a later step, if only in part: enough to confirm it (when asked), not to move it
+    sightings = max(obj.sightings, 2) if confirm and step > obj.last_seen else obj.sightings
     return replace(obj, score=max(obj.score, cand.detection.score), last_seen=step, bbox=cand.detection.bbox,
-                   seen_now=True)
+                   seen_now=True, sightings=sightings)
 
 
 def _merge(obj: ObjectBelief, cand: _Candidate, step: int) -> ObjectBelief:

@@ -56,7 +56,16 @@ class GoalParseError(OgamusError, ValueError):
 
 
 class DomainError(OgamusError, ValueError):
-    """A PDDL domain that cannot be used (does not parse, or the planner rejects it)."""
+    """A PDDL domain that cannot be used (does not parse, or the planner rejects it).
+
+    A parse error also carries ``position`` (0-based character offset into the domain text) and
+    ``expected`` (the token that should have been there); both are None for other problems.
+    """
+
+    def __init__(self, message: str, *, position: int | None = None, expected: str | None = None) -> None:
+        self.position = position
+        self.expected = expected
+        super().__init__(message)
 
 
 class PlannerError(OgamusError):

@@ -11,7 +11,7 @@ import importlib
 from collections.abc import Callable, Iterator
 from typing import Any, Generic, TypeVar
 
-from ogamus.core.errors import PluginError, RegistryError
+from ogamus.core.errors import OgamusError, PluginError, RegistryError
 
 T = TypeVar("T")
 
@@ -68,6 +68,10 @@ class Registry(Generic[T]):
             instance = factory(**config)
         except TypeError as exc:
             raise PluginError(f"{self.kind} {spec!r} does not accept config {config!r}: {exc}") from exc
+        except OgamusError:
+            raise  # already says what is wrong (missing weights, bad config values, ...)
+        except Exception as exc:  # a user's constructor failing: say whose, keep the cause chained
+            raise PluginError(f"{self.kind} {spec!r} raised while being created: {type(exc).__name__}: {exc}") from exc
         if self._check is not None and not self._check(instance):
             raise PluginError(
                 f"{self.kind} {spec!r} produced {type(instance).__name__}, which does not follow the "

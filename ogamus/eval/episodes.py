@@ -19,10 +19,11 @@ class RunReport:
     config: AgentConfig
     results: list[EpisodeResult] = field(default_factory=list)
     files: list[str] = field(default_factory=list)
+    reused: list[str] = field(default_factory=list)  # episodes whose finished recording an earlier run left
 
     def to_dict(self) -> dict[str, Any]:
         return {"config": self.config.to_dict(), "episodes": [r.to_dict() for r in self.results],
-                "files": self.files, "aggregate": aggregate(self.results).to_dict()}
+                "files": self.files, "reused": self.reused, "aggregate": aggregate(self.results).to_dict()}
 
     def table(self) -> str:
         head = f"{'episode':<28} {'task':<8} {'ok':<3} {'steps':>5} {'SPL':>5} {'DTS':>5} {'calls':>5}  reason"
@@ -55,8 +56,14 @@ def run_episodes(
     record: Path | None = None,
     progress: bool = True,
     observers: Sequence[Observer] = (),
+    resume: bool = True,
 ) -> RunReport:
-    """Episodes one after another in one simulator (scenes are rebuilt only when they change)."""
+    """Episodes one after another in one simulator (scenes are rebuilt only when they change).
+
+    With ``record`` and ``resume``, an episode whose recording in ``record`` is finished (same spec, same
+    agent config: the recorder refuses a directory of another config) is not run again: its result is read
+    back from the file, so a killed run picks up where it stopped. An interrupted episode runs again.
+    """
     from tqdm import tqdm
 
     from ogamus.sim import HouseholdEnv, SimConfig
@@ -67,7 +74,8 @@ def run_episodes(
     if record is not None:
         from recorder import EpisodeRecorder
 
-        recorder = EpisodeRecorder(record, run_config=config.to_dict())
+        recorder = EpisodeRecorder(record, run_config=config.to_dict()).open()  # refuses another config's folder
+    done_before = _finished_recordings(record) if record is not None and resume else {}
     total_steps = sum(s.max_steps for s in specs)
     with HouseholdEnv(SimConfig()) as env, tqdm(
         total=total_steps, disable=not progress, unit="step", desc="episodes", leave=False
@@ -75,6 +83,13 @@ def run_episodes(
         for i, spec in enumerate(specs):
             bar.set_description(f"episode {i + 1}/{len(specs)} {spec.task}")
             done = 0
+            previous = done_before.get((spec.task, spec.episode))
+            if previous is not None and previous[1].spec == spec:
+                bar.update(spec.max_steps)
+                report.results.append(previous[2])
+                report.files.append(previous[0])
+                report.reused.append(spec.episode)
+                continue
 
             def advance(steps: int) -> None:
                 nonlocal done
@@ -95,6 +110,37 @@ def run_episodes(
     if recorder is not None:
         recorder.close()
     return report
+
+
+def _finished_recordings(directory: Path) -> dict[tuple[str, str], tuple[str, Any, EpisodeResult]]:
+    """(task, episode) -> (file name, EpisodeInfo, result) for every finished, complete recording the manifest
+    of ``directory`` lists; anything unreadable is simply run again."""
+    import json
+
+    from ogamus.core.errors import OgamusError
+    from recorder import EpisodeReader
+    from recorder import topics as T
+
+    manifest = directory / T.MANIFEST_NAME
+    try:
+        entries = json.loads(manifest.read_text(encoding="utf-8")).get("episodes", [])
+    except (OSError, ValueError, AttributeError):
+        return {}  # no manifest (a fresh directory) or a broken one: the recorder reports the latter
+    found: dict[tuple[str, str], tuple[str, Any, EpisodeResult]] = {}
+    for entry in entries:
+        if not isinstance(entry, dict) or entry.get("status") != T.STATUS_FINISHED:
+            continue
+        name = str(entry.get("file", ""))
+        try:
+            reader = EpisodeReader(directory / name)
+            result = reader.result
+            if reader.recovered or result is None or reader.status != T.STATUS_FINISHED or len(reader) != result.steps:
+                continue
+            info = reader.info
+        except OgamusError:
+            continue
+        found[(info.spec.task, info.spec.episode)] = (name, info, result)
+    return found
 
 
 def single_episode(domain: str, goal: str, layout: str, seed: int, max_steps: int) -> EpisodeSpec:

@@ -235,7 +235,8 @@ class _DomainParser:
     def error(self, position: int, message: str, expected: str) -> DomainError:
         line = self.text.count("\n", 0, position) + 1
         column = position - (self.text.rfind("\n", 0, position) + 1) + 1
-        return DomainError(f"{self.source}:{line}:{column}: {message}; expected {expected}")
+        return DomainError(f"{self.source}:{line}:{column}: {message}; expected {expected}", position=position,
+                           expected=expected)
 
     def parse(self) -> Domain:
         try:

@@ -157,7 +157,7 @@ def check_command(args: argparse.Namespace) -> int:
     bad = 0
     for path in args.files:
         try:
-            specs = load_tasks(path)
+            specs = load_tasks(path, check_starts=True)
         except TaskFileError as exc:
             results[str(path)] = {"valid": False, "problems": exc.problems}
             bad += 1

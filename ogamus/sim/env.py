@@ -443,8 +443,10 @@ class HouseholdEnv:
         for k in order:
             frame = state.surface_frame(r, k)
             lx, ly, _ = frame.inverse_apply(float(point[0]), float(point[1]), float(point[2]))
-            for turn in (0.0, 90.0):  # as carried, else turned a quarter (a long thing across a shelf)
-                yaw = held_yaw - frame.yaw + turn
+            carried = held_yaw - frame.yaw
+            # as carried, else turned a quarter (a long thing across a shelf), else squared up with the
+            # surface: a thing carried at a slant takes more room than the same thing set down straight
+            for yaw in dict.fromkeys((carried, carried + 90.0, 0.0, 90.0)):
                 spot = find_spot(surfaces[k], model, yaw, state.free_check(r, k, model, yaw, moving=held),
                                  target=(lx, ly))
                 if spot is not None:

@@ -489,6 +489,8 @@ def _number(value: Any) -> bool:
 
 
 def _entry(i: int, raw: Any, problems: list[str]) -> EpisodeSpec | None:
+    """The entry as an ``EpisodeSpec``, or None with every problem of it appended (a missing field does not
+    hide what is wrong with the others)."""
     where = f"entry {i}"
     if not isinstance(raw, Mapping):
         problems.append(f"{where}: expected an object, got {type(raw).__name__}")
@@ -499,17 +501,17 @@ def _entry(i: int, raw: Any, problems: list[str]) -> EpisodeSpec | None:
     for key in _REQUIRED:
         if key not in raw:
             problems.append(f"{where}: missing field {key!r}")
-    if len(problems) > before:
-        return None
-    episode = raw["episode"]
-    if isinstance(episode, bool) or not isinstance(episode, str | int):
+    episode = raw.get("episode", "")
+    if "episode" in raw and (isinstance(episode, bool) or not isinstance(episode, str | int)):
         problems.append(f"{where}: 'episode' must be a string or integer, got {episode!r}")
     for key in ("task", "goal", "domain"):
-        if not isinstance(raw[key], str) or not raw[key].strip():
+        if key in raw and (not isinstance(raw[key], str) or not raw[key].strip()):
             problems.append(f"{where}: {key!r} must be a non-empty string, got {raw[key]!r}")
-    scene = raw["scene"]
+    scene = raw.get("scene")
     layout, seed = None, None
-    if not isinstance(scene, Mapping) or "layout" not in scene or "seed" not in scene:
+    if "scene" not in raw:
+        pass
+    elif not isinstance(scene, Mapping) or "layout" not in scene or "seed" not in scene:
         problems.append(f"{where}: 'scene' must be an object with 'layout' and 'seed', got {scene!r}")
     else:
         layout, seed = scene["layout"], scene["seed"]
@@ -517,13 +519,15 @@ def _entry(i: int, raw: Any, problems: list[str]) -> EpisodeSpec | None:
             problems.append(f"{where}: unknown layout {layout!r}; expected one of {', '.join(LAYOUTS)}")
         if isinstance(seed, bool) or not isinstance(seed, int):
             problems.append(f"{where}: scene seed must be an integer, got {seed!r}")
-    position = raw["agent_position"]
-    if not isinstance(position, Mapping) or not all(_number(position.get(k)) for k in ("x", "y")):
+    position = raw.get("agent_position")
+    if "agent_position" not in raw:
+        pass
+    elif not isinstance(position, Mapping) or not all(_number(position.get(k)) for k in ("x", "y")):
         problems.append(f"{where}: 'agent_position' must be an object with numbers x, y (and z), got {position!r}")
     elif "z" in position and not _number(position["z"]):
         problems.append(f"{where}: agent_position z must be a number, got {position['z']!r}")
-    rotation = raw["agent_rotation"]
-    if not isinstance(rotation, Mapping) or not _number(rotation.get("z")):
+    rotation = raw.get("agent_rotation")
+    if "agent_rotation" in raw and (not isinstance(rotation, Mapping) or not _number(rotation.get("z"))):
         problems.append(f"{where}: 'agent_rotation' must be an object with a number z (yaw, degrees), "
                         f"got {rotation!r}")
     defaults = {"initial_horizon": 30.0, "agent_fov": 79.0, "max_steps": 200, "open_at_start": []}
@@ -542,12 +546,13 @@ def _entry(i: int, raw: Any, problems: list[str]) -> EpisodeSpec | None:
         unknown = [t for t in opened if t not in CLASSES]
         if unknown:
             problems.append(f"{where}: open_at_start names unknown types {unknown}")
-    if isinstance(raw["goal"], str):
+    if isinstance(raw.get("goal"), str):
         unknown_goal = [t for t in goal_types(raw["goal"]) if t not in CLASSES]
         if unknown_goal:
             problems.append(f"{where}: goal names types not in the catalog: {unknown_goal}")
     if len(problems) > before:
         return None
+    assert isinstance(position, Mapping) and isinstance(rotation, Mapping)  # checked above
     return EpisodeSpec(
         episode=str(episode), task=raw["task"], scene=SceneSpec(str(layout), int(seed)),  # type: ignore[arg-type]
         goal=raw["goal"], domain=raw["domain"],
@@ -557,8 +562,28 @@ def _entry(i: int, raw: Any, problems: list[str]) -> EpisodeSpec | None:
     )
 
 
-def parse_tasks(data: Any, path: str = "<memory>") -> list[EpisodeSpec]:
-    """Validate a decoded task file; one ``TaskFileError`` lists every problem."""
+def start_problems(specs: Iterable[EpisodeSpec]) -> list[str]:
+    """Episodes whose start pose is outside the building or collides with a wall or furniture (each scene is
+    generated once; a few tens of milliseconds per distinct scene)."""
+    scenes: dict[tuple[str, int], SceneDescription] = {}
+    problems = []
+    for spec in specs:
+        key = (spec.scene.layout, spec.scene.seed)
+        if key not in scenes:
+            scenes[key] = generate_scene(*key)
+        x, y = spec.agent_position[0], spec.agent_position[1]
+        blocker = start_collides(scenes[key], x, y)
+        if blocker is not None:
+            why = "it lies " + blocker if blocker.startswith("outside") else f"the agent would collide with {blocker}"
+            problems.append(f"episode {spec.episode!r}: start ({x:.2f}, {y:.2f}) in {key[0]}/{key[1]} is unreachable: "
+                            f"{why}")
+    return problems
+
+
+def parse_tasks(data: Any, path: str = "<memory>", *, check_starts: bool = False) -> list[EpisodeSpec]:
+    """Validate a decoded task file; one ``TaskFileError`` lists every problem.
+
+    With ``check_starts`` the start poses are also checked against their scenes (``start_problems``)."""
     if not isinstance(data, list):
         raise TaskFileError(path, [f"expected a JSON list of episodes at the top level, got {type(data).__name__}"])
     problems: list[str] = []
@@ -570,13 +595,16 @@ def parse_tasks(data: Any, path: str = "<memory>") -> list[EpisodeSpec]:
         if spec.episode in seen:
             problems.append(f"entry {i}: episode id {spec.episode!r} repeats entry {seen[spec.episode]}")
         seen.setdefault(spec.episode, i)
+    valid = [s for s in specs if s is not None]
+    if check_starts:
+        problems += start_problems(valid)
     if problems:
         raise TaskFileError(path, problems)
-    return [s for s in specs if s is not None]
+    return valid
 
 
-def load_tasks(path: Path | str) -> list[EpisodeSpec]:
-    """Read and validate a task file (a JSON list of episodes)."""
+def load_tasks(path: Path | str, *, check_starts: bool = False) -> list[EpisodeSpec]:
+    """Read and validate a task file (a JSON list of episodes); see ``parse_tasks`` for ``check_starts``."""
     name = str(path)
     try:
         text = Path(path).read_text(encoding="utf-8")
@@ -586,4 +614,4 @@ def load_tasks(path: Path | str) -> list[EpisodeSpec]:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise TaskFileError(name, [f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}"]) from exc
-    return parse_tasks(data, name)
+    return parse_tasks(data, name, check_starts=check_starts)

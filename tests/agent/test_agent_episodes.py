@@ -9,7 +9,8 @@ from __future__ import annotations
 import pytest
 
 from ogamus.agent.agent import Agent, AgentConfig
-from ogamus.core.types import ActionKind, EpisodeSpec, SceneSpec, StepRecord
+from ogamus.agent.testing import StepCollector
+from ogamus.core.types import ActionKind, EpisodeSpec, SceneSpec
 from ogamus.eval.runner import run_episode
 from ogamus.sim import HouseholdEnv, SimConfig
 
@@ -29,21 +30,6 @@ def spec_for(task: str, max_steps: int = 120) -> EpisodeSpec:
                        max_steps=max_steps, open_at_start=open_at_start)
 
 
-class Steps:
-    def __init__(self) -> None:
-        self.records: list[StepRecord] = []
-        self.ended = False
-
-    def on_episode_start(self, info: object) -> None:
-        self.records.clear()
-
-    def on_step(self, record: StepRecord) -> None:
-        self.records.append(record)
-
-    def on_episode_end(self, result: object) -> None:
-        self.ended = True
-
-
 @pytest.fixture(scope="module")
 def env() -> HouseholdEnv:
     with HouseholdEnv(SimConfig()) as e:
@@ -52,7 +38,7 @@ def env() -> HouseholdEnv:
 
 @pytest.mark.parametrize("task", sorted(EPISODES))
 def test_agent_solves_a_short_episode_with_ground_truth(env: HouseholdEnv, task: str) -> None:
-    steps = Steps()
+    steps = StepCollector()
     result = run_episode(Agent(AgentConfig()), env, spec_for(task), [steps])
     assert result.success, f"{task}: {result.reason} after {result.steps} steps"
     assert steps.ended and len(steps.records) == result.steps
@@ -67,7 +53,7 @@ def test_agent_solves_a_short_episode_with_ground_truth(env: HouseholdEnv, task:
 def test_agent_is_deterministic(env: HouseholdEnv) -> None:
     runs = []
     for _ in range(2):
-        steps = Steps()
+        steps = StepCollector()
         run_episode(Agent(AgentConfig()), env, spec_for("open", max_steps=25), [steps])
         runs.append([(str(r.action), r.belief.to_dict()) for r in steps.records])
     assert runs[0] == runs[1]

@@ -154,7 +154,7 @@ def test_anchoring_config_is_checked() -> None:
         AnchoringConfig(min_sightings=0)
 
 
-def test_truncated_boxes_refresh_objects_but_never_move_or_create_them() -> None:
+def test_truncated_boxes_refresh_objects_but_never_move_or_duplicate_them() -> None:
     fridge_box = ((2.0, -0.4, 0.1), (2.6, 0.4, 1.9))
     fridge = anchor([_det("fridge")], [(2.0, 0.0, 1.0)], [None], (), 0, bounds=[fridge_box])
     camera = Pose(1.0, 0.0, 1.0, 0.0, 0.0)  # 1 m in front: the fridge spans pixels 30..70 x 5..95
@@ -162,9 +162,27 @@ def test_truncated_boxes_refresh_objects_but_never_move_or_create_them() -> None
     cut = Detection("fridge", 0.95, (30, 0, 71, 60))  # a box cut by the top border
     seen = anchor([cut], [(2.0, 0.0, 1.3)], [None], fridge, 1, camera=camera, intrinsics=k)
     assert len(seen) == 1 and seen[0].seen_now and seen[0].bbox == cut.bbox and seen[0].last_seen == 1
-    assert seen[0].position == (2.0, 0.0, 1.0) and seen[0].sightings == 1  # not moved, not a sighting
+    assert seen[0].position == (2.0, 0.0, 1.0) and seen[0].sightings == 2  # not moved; confirms it
+    again = anchor([cut], [(2.0, 0.0, 1.3)], [None], seen, 2, camera=camera, intrinsics=k)
+    assert again[0].sightings == 2  # a partial view confirms, it does not count on
     assert seen[0].score == 0.95
     elsewhere = Detection("fridge", 0.95, (0, 40, 10, 60))  # at the left border, where no known fridge is
     nothing = anchor([elsewhere], [(2.0, 2.0, 1.0)], [None], fridge, 1, camera=camera, intrinsics=k)
     assert len(nothing) == 1 and not nothing[0].seen_now
     assert len(anchor([elsewhere], [(2.0, 2.0, 1.0)], [None], fridge, 1)) == 2  # without a view: anchored as usual
+
+
+def test_a_large_class_never_seen_whole_gets_one_symbol_from_a_truncated_box() -> None:
+    camera = Pose(1.0, 0.0, 1.0, 0.0, 0.0)
+    k = Intrinsics.from_fov(100, 100, 90.0)
+    bed_box = ((1.5, -1.0, 0.0), (3.5, 1.0, 0.6))
+    cut = Detection("bed", 1.0, (0, 50, 100, 100))  # a bed beside the agent fills the lower image
+    first = anchor([cut], [(2.0, 0.0, 0.5)], [None], (), 0, bounds=[bed_box], camera=camera, intrinsics=k)
+    assert [o.cls for o in first] == ["bed"] and first[0].sightings == 1
+    later = anchor([cut], [(2.1, 0.0, 0.5)], [None], first, 1, bounds=[bed_box], camera=camera, intrinsics=k)
+    assert len(later) == 1 and later[0].sightings == 2 and later[0].position == first[0].position
+    far = anchor([cut], [(6.0, 3.0, 0.5)], [None], later, 2, camera=camera, intrinsics=k)
+    assert len(far) == 1  # the class has a symbol: a truncated box never adds another
+    apple = Detection("apple", 1.0, (0, 40, 8, 48))
+    # a small thing cut by the border waits to be seen whole
+    assert anchor([apple], [(2.0, 1.9, 1.0)], [None], (), 0, camera=camera, intrinsics=k) == ()

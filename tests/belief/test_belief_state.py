@@ -136,7 +136,8 @@ def test_pick_up_and_put_through_the_pipeline() -> None:
     assert belief.holding == "apple_0"
     assert Atom("holding", ("apple_0",)) in belief.state and Atom("hand_free") not in belief.state
     assert not any(a.predicate == "on" for a in belief.state)
-    assert [o.id for o in belief.objects] == ["apple_0", "diningtable_0"]  # the fridge is cut by the border
+    # the fridge is cut by the border; never seen whole, it still gets its one symbol
+    assert [o.id for o in belief.objects] == ["apple_0", "diningtable_0", "fridge_0"]
     moved = tuple(SyntheticObject("apple_a", "apple", (2.0, 0.2, 0.75), (2.1, 0.3, 0.85), parent="diningtable_a")
                   if o.id == "apple_a" else o for o in room)
     put = synthetic_observation(moved, view, step=3, last_action=Action(ActionKind.PUT, (2.05, 0.25, 0.75)),
@@ -146,4 +147,4 @@ def test_pick_up_and_put_through_the_pipeline() -> None:
     assert ON in belief.state
     apple = belief.object("apple_0")
     assert apple.position[0] == pytest.approx(2.05, abs=0.05) and apple.position[1] == pytest.approx(0.25, abs=0.05)
-    assert [o.id for o in belief.objects] == ["apple_0", "diningtable_0"]  # no duplicate apple
+    assert [o.id for o in belief.objects] == ["apple_0", "diningtable_0", "fridge_0"]  # no duplicate apple

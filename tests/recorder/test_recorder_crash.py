@@ -148,7 +148,7 @@ def test_truncation_anywhere_keeps_the_whole_steps_before_it(tmp_path: Path, epi
         assert len(EpisodeReader(tmp_path / "out.mcap")) == expected
 
 
-def test_a_damaged_chunk_ends_the_readable_prefix(tmp_path: Path, episode: Episode) -> None:
+def test_a_damaged_chunk_is_skipped_and_the_steps_after_it_kept(tmp_path: Path, episode: Episode) -> None:
     data, sizes = _crashed_copy(tmp_path, episode, 4)
     damaged = bytearray(data)
     middle = (sizes[2] + sizes[3]) // 2  # inside step 2's chunk
@@ -156,8 +156,8 @@ def test_a_damaged_chunk_ends_the_readable_prefix(tmp_path: Path, episode: Episo
     path = tmp_path / "damaged.mcap"
     path.write_bytes(bytes(damaged))
     report = recover(path)
-    assert report.steps_recovered == 2 and report.stopped_by
-    assert [s.step for s in EpisodeReader(report.output)] == [0, 1]
+    assert report.steps_recovered == 3 and len(report.damaged_chunks) == 1 and "crc" in report.describe().lower()
+    assert [s.step for s in EpisodeReader(report.output)] == [0, 1, 3]
 
 
 def test_recover_in_place_and_on_complete_files(tmp_path: Path, recording: Path, episode: Episode) -> None:

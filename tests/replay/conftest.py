@@ -5,12 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from replay_fixtures import NOISY_ARGS, STEPS
 
 from ogamus.core import StepRecord
 from replay.testing import record_live
-
-STEPS = 12
-NOISY_ARGS = {"seed": 3}
 
 
 @pytest.fixture(scope="session")

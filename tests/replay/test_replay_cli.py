@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import STEPS
+from replay_fixtures import STEPS
 
 from ogamus.cli import build_parser, main
 

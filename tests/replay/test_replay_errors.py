@@ -7,7 +7,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import pytest
-from conftest import STEPS
+from replay_fixtures import STEPS
 
 from ogamus.belief.predictors import GroundTruthPredictor
 from ogamus.cli import main
@@ -46,7 +46,8 @@ def test_reanalyze_names_the_step_and_the_recording(gt_recording: Path) -> None:
     assert info.value.step == FAIL_AT and info.value.recording == gt_recording
     assert f"step {FAIL_AT}" in str(info.value) and str(gt_recording) in str(info.value)
     assert "my model cannot handle frame 5" in str(info.value) and RAISING in str(info.value)
-    assert isinstance(info.value.__cause__, RuntimeError)
+    cause = info.value.__cause__
+    assert isinstance(cause, PluginError) and isinstance(cause.__cause__, RuntimeError)  # the plug-in's own error
 
 
 def test_stop_keeps_a_valid_output_up_to_the_failing_step(gt_recording: Path, tmp_path: Path) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from conftest import NOISY_ARGS, STEPS
+from replay_fixtures import NOISY_ARGS, STEPS
 
 from ogamus.core import StepRecord
 from recorder import topics as T

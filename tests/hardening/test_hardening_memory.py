@@ -1,0 +1,32 @@
+"""Memory stays flat while the agent runs: RSS growth per step is bounded (the map and belief grow a little).
+
+The full measurement (500 steps; peak RSS of run, replay and view) is ``ogamus bench memory --json``.
+"""
+
+from __future__ import annotations
+
+from ogamus.agent.agent import Agent, AgentConfig
+from ogamus.eval.memory import RssSampler, long_episode, rss_bytes
+from ogamus.eval.runner import run_episode
+from ogamus.sim import HouseholdEnv, SimConfig
+
+# generous: a leak that kept one 224x224 RGB-D observation per step would add ~350 KB per step
+MAX_GROWTH_PER_STEP = 64 * 1024
+
+
+def test_rss_per_step_stays_flat_over_a_100_step_episode() -> None:
+    sampler = RssSampler()
+    with HouseholdEnv(SimConfig()) as env:
+        result = run_episode(Agent(AgentConfig()), env, long_episode(100), [sampler])
+    assert result.steps == 100 and len(sampler.samples) == 100
+    assert sampler.slope() < MAX_GROWTH_PER_STEP, f"{sampler.slope() / 1024:.1f} KiB per step"
+
+
+def test_the_sampler_sees_growth() -> None:
+    sampler = RssSampler()
+    kept = []
+    for _ in range(40):
+        kept.append(bytearray(1 << 20))  # 1 MiB a step, touched so it is resident
+        kept[-1][::4096] = b"\x01" * len(kept[-1][::4096])
+        sampler.on_step(None)  # type: ignore[arg-type]
+    assert rss_bytes() > 0 and sampler.slope(warmup=5) > 0.5 * (1 << 20)
