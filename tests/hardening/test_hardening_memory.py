@@ -5,6 +5,8 @@ The full measurement (500 steps; peak RSS of run, replay and view) is ``ogamus b
 
 from __future__ import annotations
 
+import mmap
+
 from ogamus.agent.agent import Agent, AgentConfig
 from ogamus.eval.memory import RssSampler, long_episode, rss_bytes
 from ogamus.eval.runner import run_episode
@@ -26,7 +28,10 @@ def test_the_sampler_sees_growth() -> None:
     sampler = RssSampler()
     kept = []
     for _ in range(40):
-        kept.append(bytearray(1 << 20))  # 1 MiB a step, touched so it is resident
-        kept[-1][::4096] = b"\x01" * len(kept[-1][::4096])
+        # 1 MiB a step, a fresh anonymous mapping (the allocator could hand back pages freed earlier in
+        # the session), touched page by page so it is resident
+        kept.append(mmap.mmap(-1, 1 << 20))
+        for offset in range(0, 1 << 20, 4096):
+            kept[-1][offset] = 1
         sampler.on_step(None)  # type: ignore[arg-type]
     assert rss_bytes() > 0 and sampler.slope(warmup=5) > 0.5 * (1 << 20)
