@@ -54,6 +54,10 @@ def add_train_parser(sub: Any) -> None:
     parser.add_argument("--patience", type=int, default=5, help="epochs without a better validation loss")
     parser.add_argument("--width", type=int, default=16, help="model width (conv channels; MLP hidden / 8)")
     parser.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
+    parser.add_argument("--no-augment", dest="augment", action="store_false",
+                        help="detector: flips only (no zoom windows, no colour jitter)")
+    parser.add_argument("--save-every-best", action="store_true",
+                        help="detector: rewrite --out at every better validation mAP (usable while it runs)")
     parser.add_argument("--json", action="store_true", help="print the sidecar metadata as JSON")
     parser.set_defaults(func=train_command)
 
@@ -102,14 +106,22 @@ def train_command(args: argparse.Namespace) -> int:
 
     batch = args.batch_size or (16 if args.kind == "detector" else 64)
     config = TrainConfig(epochs=args.epochs, seed=args.seed, batch_size=batch, lr=args.lr, patience=args.patience,
-                         width=args.width, threads=args.threads, progress=not args.json)
+                         width=args.width, threads=args.threads, progress=not args.json,
+                         augment=args.augment, save_every_best=args.save_every_best)
     meta = train(args.kind, args.data, args.out, config)
     if args.json:
         print(json.dumps({k: v for k, v in meta.items() if k != "history"}, indent=1))
     else:
         print(f"saved {args.out} (+ {args.out.with_suffix('.json').name}): best epoch {meta['fit']['best_epoch']}, "
-              f"val loss {meta['fit']['val_loss']:.4f}, {meta['fit']['train_seconds']} s; val {meta['val_metrics']}")
+              f"{_selection(meta['fit'])}, {meta['fit']['train_seconds']} s; val {meta['val_metrics']}")
     return 0
+
+
+def _selection(fit: dict[str, Any]) -> str:
+    """The validation figure the best epoch was chosen by (the detector's mAP, the others' loss)."""
+    if "val_map50" in fit:
+        return f"val mAP@0.5 {fit['val_map50']:.4f}"
+    return f"val loss {fit['val_loss']:.4f}"
 
 
 def eval_perception_command(args: argparse.Namespace) -> int:

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ogamus.core.classes import CLASSES, CONTAINER, OPENABLE, PICKUPABLE, RECEPTACLE
+from ogamus.core.classes import CLASSES, CONTAINER, OPENABLE, RECEPTACLE
 from ogamus.core.errors import ConfigError
 from ogamus.core.types import Box, GroundTruth, Observation
 from ogamus.learning.features import (
@@ -35,6 +35,7 @@ from ogamus.learning.features import (
     FEATURE_VERSION,
     OPEN_FEATURES,
     RELATION_FEATURES,
+    RELATION_ITEMS,
     open_crop,
     open_features,
     relation_features,
@@ -98,7 +99,7 @@ def frame_samples(observation: Observation, min_pixels: int = MIN_PIXELS) -> Fra
             out.open_classes.append(CLASS_INDEX[obj.type])
             out.open_geometry.append(open_features(observation.depth, box, observation.intrinsics, observation.pose))
     for item, item_box in visible:
-        if item.type not in PICKUPABLE or item.held:
+        if item.type not in RELATION_ITEMS or item.held:
             continue
         for rec, rec_box in visible:
             if rec.id == item.id or rec.type not in RECEPTACLE:

@@ -3,8 +3,9 @@
 The same functions build the training samples (from ground-truth boxes) and the learned plug-ins'
 inputs (from belief boxes or detections), so a model never sees features computed two ways.
 
-* ``open_crop``: the box with a 10 % margin, resized to ``CROP_SIZE`` x ``CROP_SIZE``, as 4 channels:
-  RGB in [0, 1] and depth relative to the crop's median depth (metres, clipped to +-1).
+* ``open_crop``: the box with a 25 % margin (context: a drawer out of its dresser), resized to
+  ``CROP_SIZE`` x ``CROP_SIZE``, as 4 channels: RGB in [0, 1] and depth relative to the crop's median
+  depth (metres, clipped to +-1).
 * ``open_features``: the box's normalised size, depth percentiles and 3-D extent (as below).
 * ``relation_features``: ``RELATION_FEATURES`` numbers for an (item, receptacle) pair: normalised box
   coordinates, depth percentiles inside each box, the height range and horizontal centre of each box's
@@ -18,12 +19,20 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from ogamus.core.classes import CLASSES
 from ogamus.core.types import Box, Intrinsics, Pose
 
 CROP_SIZE = 64
 CROP_CHANNELS = 4
-CROP_MARGIN = 0.1
-FEATURE_VERSION = 2
+CROP_MARGIN = 0.25
+FEATURE_VERSION = 3
+# Objects the relation model asks "on / inside what?" about: all but the floor-standing furniture, since
+# fixed objects stand on receptacles too (a stove burner or microwave on a countertop, a houseplant on a shelf)
+FLOOR_STANDING: frozenset[str] = frozenset({
+    "countertop", "diningtable", "coffeetable", "sidetable", "shelf", "sofa", "armchair", "bed", "desk", "dresser",
+    "toilet", "fridge", "cabinet", "drawer", "floorlamp", "chair", "garbagecan", "sinkbasin",
+})
+RELATION_ITEMS: frozenset[str] = frozenset(CLASSES) - FLOOR_STANDING
 _BOX_FEATURES = 15
 OPEN_FEATURES = _BOX_FEATURES - 4  # without the box position: where it sits in the image says nothing of open
 RELATION_FEATURES = 2 * _BOX_FEATURES + 8

@@ -3,9 +3,9 @@
 Built by the factories in ``ogamus.learning.plugins``, which import this module only when called.
 
 * ``LearnedPredictor``: ``open`` from the crop classifier for every seen openable, ``on``/``inside``
-  from the relation MLP for every (pickupable, receptacle) pair seen now, and ``close_to``/``viewing``
-  from the ``geometric`` predictor. With ``one_support`` (default) each item keeps one support, as in
-  ``geometric``: its candidates are ranked and scaled by the chance that none ranked above holds.
+  from the relation MLP for every (item, receptacle) pair seen now (items: ``RELATION_ITEMS``), and
+  ``close_to``/``viewing`` from the ``geometric`` predictor. With ``one_support`` (default) each item keeps
+  one support, as in ``geometric``: its candidates are ranked and scaled by the chance that none ranked above holds.
 * ``LearnedDetector``: the CenterNet-style model on the frame resized to 224 x 224.
 """
 
@@ -20,10 +20,10 @@ from torch import nn
 
 from ogamus.belief.predictors import GeometricPredictor, believed_atoms
 from ogamus.belief.vocabulary import CLOSE_TO, INSIDE, ON, OPEN, VIEWING
-from ogamus.core.classes import CLASSES, CONTAINER, OPENABLE, PICKUPABLE, RECEPTACLE
+from ogamus.core.classes import CLASSES, CONTAINER, OPENABLE, RECEPTACLE
 from ogamus.core.errors import ConfigError
 from ogamus.core.types import Atom, Belief, Detection, ObjectBelief, Observation
-from ogamus.learning.features import open_crop, open_features, relation_features
+from ogamus.learning.features import RELATION_ITEMS, open_crop, open_features, relation_features
 from ogamus.learning.models import DETECTOR_INPUT, decode_detections
 from ogamus.perception.detectors import detection_sort_key
 
@@ -70,7 +70,7 @@ class LearnedPredictor:
 
     def _relations(self, observation: Observation, belief: Belief,
                    visible: Sequence[ObjectBelief]) -> dict[Atom, float]:
-        items = [o for o in visible if o.cls in PICKUPABLE and o.id != belief.holding]
+        items = [o for o in visible if o.cls in RELATION_ITEMS and o.id != belief.holding]
         receptacles = [o for o in visible if o.cls in RECEPTACLE]
         pairs = [(a, r) for a in items for r in receptacles if a.id != r.id]
         if not pairs:
@@ -142,8 +142,11 @@ def make_predictor(open_weights: str, on_weights: str, report_floor: float = 0.0
     return LearnedPredictor(open_model, relation_model, GeometricPredictor(**geometric), report_floor, one_support)
 
 
-def make_detector(weights: str, score_threshold: float = 0.3, max_detections: int = 50) -> LearnedDetector:
+def make_detector(weights: str, score_threshold: float | None = None, max_detections: int = 50) -> LearnedDetector:
+    """``score_threshold`` None: the checkpoint's own (chosen on validation when trained), else 0.3."""
     from ogamus.learning.checkpoints import load_checkpoint
 
-    model, _ = load_checkpoint(weights, "detector")
+    model, meta = load_checkpoint(weights, "detector")
+    if score_threshold is None:
+        score_threshold = float(meta.get("score_threshold", 0.3))
     return LearnedDetector(model, score_threshold, max_detections)

@@ -33,9 +33,10 @@ def learned_predictor(open_weights: str | None = None, on_weights: str | None = 
                           report_floor, one_support, **geometric)
 
 
-def learned_detector(weights: str | None = None, score_threshold: float = 0.3,
+def learned_detector(weights: str | None = None, score_threshold: float | None = None,
                      max_detections: int = 50) -> LearnedDetector:
-    """The CenterNet-style detector trained by ``ogamus train detector``."""
+    """The CenterNet-style detector trained by ``ogamus train detector``; the default ``score_threshold``
+    is the checkpoint's, chosen on validation (best F1) by the training."""
     from ogamus.learning.inference import make_detector
 
     return make_detector(weights or default_weights("detector"), score_threshold, max_detections)

@@ -25,6 +25,7 @@ from torch.nn import functional as F
 
 from ogamus.core.classes import CLASSES
 from ogamus.core.errors import ConfigError
+from ogamus.core.types import Box
 from ogamus.learning.checkpoints import save_checkpoint
 from ogamus.learning.datasets import DatasetError, load_arrays, read_card
 from ogamus.learning.models import DETECTOR_INPUT, DETECTOR_STRIDE, CenterNetDetector, OpenClassifier, RelationMLP
@@ -43,6 +44,8 @@ class TrainConfig:
     threads: int = 1
     progress: bool = True
     width: int = 16  # conv width of the open classifier and the detector; hidden/8 of the relation MLP
+    augment: bool = True  # detector: zoom windows and colour jitter besides the flips
+    save_every_best: bool = False  # detector: rewrite ``out`` whenever validation mAP improves (long runs)
 
     def __post_init__(self) -> None:
         for name in ("epochs", "batch_size", "patience", "threads", "width"):
@@ -53,7 +56,8 @@ class TrainConfig:
 
     def to_dict(self) -> dict[str, Any]:
         return {"epochs": self.epochs, "seed": self.seed, "batch_size": self.batch_size, "lr": self.lr,
-                "weight_decay": self.weight_decay, "patience": self.patience, "width": self.width}
+                "weight_decay": self.weight_decay, "patience": self.patience, "width": self.width,
+                "augment": self.augment}
 
 
 Batch = tuple[torch.Tensor, ...]
@@ -252,18 +256,66 @@ def focal_loss(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     return (pos.sum() + neg.sum()) / positive.sum().clamp_min(1.0)
 
 
-def _detector_batch(a: dict[str, NDArray[Any]], frames: NDArray[np.int64], flips: NDArray[np.bool_]) -> Batch:
+def _zoom_boxes(boxes: NDArray[np.int32], labels: NDArray[np.int32], window: tuple[int, int, int],
+                min_keep: float = 0.5) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
+    """Boxes seen through the square ``window`` (x0, y0, side) scaled up to the full input; boxes left with
+    less than ``min_keep`` of their area inside the window are dropped."""
+    x0, y0, side = window
+    scale = DETECTOR_INPUT / side
+    b = boxes.astype(np.float64)
+    clipped = np.stack([np.clip(b[:, 0], x0, x0 + side), np.clip(b[:, 1], y0, y0 + side),
+                        np.clip(b[:, 2], x0, x0 + side), np.clip(b[:, 3], y0, y0 + side)], axis=1)
+    area = np.maximum(1.0, (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1]))
+    inside = (clipped[:, 2] - clipped[:, 0]) * (clipped[:, 3] - clipped[:, 1])
+    keep = (inside >= min_keep * area) & (clipped[:, 2] > clipped[:, 0]) & (clipped[:, 3] > clipped[:, 1])
+    moved = (clipped[keep] - np.array([x0, y0, x0, y0])) * scale
+    return np.round(moved).astype(np.int32).reshape(-1, 4), labels[keep]
+
+
+def _detector_batch(a: dict[str, NDArray[Any]], frames: NDArray[np.int64], flips: NDArray[np.bool_],
+                    windows: list[tuple[int, int, int] | None] | None = None) -> Batch:
+    """Images and targets of ``frames``; ``flips`` mirrors, ``windows`` (x0, y0, side or None) zooms in."""
     images = a["images"][frames]
     heats, boxes, masks = [], [], []
-    for f, flip in zip(frames.tolist(), flips.tolist(), strict=True):
+    out_images = []
+    for k, (f, flip) in enumerate(zip(frames.tolist(), flips.tolist(), strict=True)):
         sel = a["frame"] == f
-        h, b, m = detector_targets(a["boxes"][sel], a["labels"][sel], len(CLASSES), flip)
+        frame_boxes, frame_labels, image = a["boxes"][sel], a["labels"][sel], images[k]
+        window = windows[k] if windows is not None else None
+        if window is not None:
+            x0, y0, side = window
+            index = np.clip(((np.arange(DETECTOR_INPUT) + 0.5) * side / DETECTOR_INPUT).astype(np.int64),
+                            0, side - 1)
+            image = image[y0 + index[:, None], x0 + index[None, :]]
+            frame_boxes, frame_labels = _zoom_boxes(frame_boxes, frame_labels, window)
+        h, b, m = detector_targets(frame_boxes, frame_labels, len(CLASSES), flip)
         heats.append(h)
         boxes.append(b)
         masks.append(m)
-    images = np.where(flips[:, None, None, None], images[:, :, ::-1], images)
-    x = torch.from_numpy(np.ascontiguousarray(images.transpose(0, 3, 1, 2))).float() / 255.0
+        out_images.append(image[:, ::-1] if flip else image)
+    x = torch.from_numpy(np.ascontiguousarray(np.stack(out_images).transpose(0, 3, 1, 2))).float() / 255.0
     return (x, torch.from_numpy(np.stack(heats)), torch.from_numpy(np.stack(boxes)), torch.from_numpy(np.stack(masks)))
+
+
+def _zoom_windows(n: int, generator: torch.Generator, chance: float = 0.5,
+                  smallest: float = 0.6) -> list[tuple[int, int, int] | None]:
+    """For each of ``n`` frames, with probability ``chance``, a random square window of 60-100 % side."""
+    draws = torch.rand(n, 4, generator=generator).tolist()
+    windows: list[tuple[int, int, int] | None] = []
+    for use, size, fx, fy in draws:
+        if use >= chance:
+            windows.append(None)
+            continue
+        side = max(8, round(DETECTOR_INPUT * (smallest + (1.0 - smallest) * size)))
+        windows.append((round(fx * (DETECTOR_INPUT - side)), round(fy * (DETECTOR_INPUT - side)), side))
+    return windows
+
+
+def _jitter_colours(images: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+    """Per image: a gain of 0.75-1.25 per channel and a brightness shift of +-0.08 (scenes differ in light)."""
+    gain = 0.75 + 0.5 * torch.rand(len(images), 3, 1, 1, generator=generator)
+    shift = 0.16 * (torch.rand(len(images), 1, 1, 1, generator=generator) - 0.5)
+    return (images * gain + shift).clamp(0.0, 1.0)
 
 
 def _detector_loss(model: nn.Module, batch: Batch) -> torch.Tensor:
@@ -274,7 +326,17 @@ def _detector_loss(model: nn.Module, batch: Batch) -> torch.Tensor:
     return focal_loss(heat_logits, heat) + box_loss
 
 
+def _learning_rate(config: TrainConfig, step: int, total: int, warmup: int) -> float:
+    """Linear warm-up over ``warmup`` steps, then a cosine decay to 2 % of ``lr`` at ``total``."""
+    if step < warmup:
+        return config.lr * (step + 1) / warmup
+    t = (step - warmup) / max(1, total - warmup)
+    return config.lr * (0.02 + 0.98 * 0.5 * (1.0 + math.cos(math.pi * min(1.0, t))))
+
+
 def train_detector(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]:
+    """Trains with flips, zoom windows and colour jitter, a warm-up + cosine learning rate, and keeps
+    the epoch of best validation mAP@0.5; the default score threshold is the one of best validation F1."""
     from tqdm import tqdm
 
     generator = _seed_everything(config)
@@ -285,32 +347,47 @@ def train_detector(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]
     no_flip = np.zeros(n_val, dtype=bool)
     val_batches = [_detector_batch(val, np.arange(i, min(i + config.batch_size, n_val)),
                                    no_flip[i:i + config.batch_size]) for i in range(0, n_val, config.batch_size)]
-    best_loss, best_state, best_epoch, stale = math.inf, None, -1, 0
+    best_map, best_state, best_epoch, stale = -1.0, None, -1, 0
     history: list[dict[str, float]] = []
     started = time.perf_counter()
     steps = math.ceil(n_train / config.batch_size)
-    with tqdm(total=config.epochs * steps, disable=not config.progress, desc="train detector", unit="batch") as bar:
+    total_steps, step = config.epochs * steps, 0
+    with tqdm(total=total_steps, disable=not config.progress, desc="train detector", unit="batch") as bar:
         for epoch in range(config.epochs):
             model.train()
             order = torch.randperm(n_train, generator=generator).numpy()
             flips = (torch.rand(n_train, generator=generator) < 0.5).numpy()
+            windows = _zoom_windows(n_train, generator) if config.augment else None
             total = 0.0
             for i in range(0, n_train, config.batch_size):
-                batch = _detector_batch(train, order[i:i + config.batch_size], flips[i:i + config.batch_size])
+                batch = _detector_batch(train, order[i:i + config.batch_size], flips[i:i + config.batch_size],
+                                        windows[i:i + config.batch_size] if windows is not None else None)
+                if config.augment:
+                    batch = (_jitter_colours(batch[0], generator), *batch[1:])
+                for group in optimiser.param_groups:
+                    group["lr"] = _learning_rate(config, step, total_steps, warmup=steps)
                 loss = _detector_loss(model, batch)
                 optimiser.zero_grad()
                 loss.backward()  # type: ignore[no-untyped-call]
                 optimiser.step()
+                step += 1
                 total += loss.item() * len(batch[0])
                 bar.update(1)
                 bar.set_postfix(epoch=epoch, loss=f"{total / min(n_train, i + config.batch_size):.3f}")
             model.eval()
             with torch.no_grad():
                 val_loss = sum(float(_detector_loss(model, b)) * len(b[0]) for b in val_batches) / n_val
-            history.append({"epoch": epoch, "train_loss": total / n_train, "val_loss": val_loss})
-            if val_loss < best_loss - 1e-6:
-                best_loss, best_epoch, stale = val_loss, epoch, 0
+            scores = detector_scores(model, val)
+            history.append({"epoch": epoch, "train_loss": total / n_train, "val_loss": val_loss,
+                            "val_map50": scores["map50"], "seconds": round(time.perf_counter() - started, 1)})
+            bar.write(f"epoch {epoch}: train loss {total / n_train:.3f}, val loss {val_loss:.3f}, "
+                      f"val mAP@0.5 {scores['map50']:.3f}", file=sys.stderr)
+            if scores["map50"] > best_map + 1e-6:
+                best_map, best_epoch, stale = scores["map50"], epoch, 0
                 best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
+                if config.save_every_best:
+                    _save_detector(out, model, data, config, history, best_epoch, best_map, started, val,
+                                   n_train, n_val)
             else:
                 stale += 1
                 if stale >= config.patience:
@@ -318,10 +395,110 @@ def train_detector(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]
     if best_state is not None:
         model.load_state_dict(best_state)
     model.eval()
-    fit = {"best_epoch": best_epoch, "val_loss": best_loss, "epochs_run": len(history), "history": history,
+    return _save_detector(out, model, data, config, history, best_epoch, best_map, started, val, n_train, n_val)
+
+
+def _save_detector(out: Path, model: nn.Module, data: Path, config: TrainConfig, history: list[dict[str, float]],
+                   best_epoch: int, best_map: float, started: float, val: dict[str, NDArray[Any]], n_train: int,
+                   n_val: int) -> dict[str, Any]:
+    fit = {"best_epoch": best_epoch, "val_map50": best_map, "epochs_run": len(history), "history": history,
            "train_seconds": round(time.perf_counter() - started, 2)}
-    metrics = {"detector": detector_metrics(model, val)}
-    return _finish(out, "detector", model, data, config, fit, metrics, n_train, n_val)
+    scores = detector_scores(model, val)
+    threshold = best_f1_threshold(scores)
+    metrics = {"detector": {**scores["at"][threshold], "score_threshold": threshold, "map50": scores["map50"]}}
+    extra = {"score_threshold": threshold, "val_curve": {str(t): v for t, v in scores["at"].items()}}
+    return _finish(out, "detector", model, data, config, fit, metrics, n_train, n_val, extra)
+
+
+SCORE_THRESHOLDS: tuple[float, ...] = tuple(round(0.05 * k, 2) for k in range(1, 19))
+
+
+def average_precision(scores: list[float], hits: list[bool], ground_truth: int) -> float:
+    """VOC all-point interpolated AP of one class: area under the precision envelope over recall."""
+    if ground_truth == 0:
+        return float("nan")
+    order = np.argsort(-np.asarray(scores, dtype=np.float64), kind="stable")
+    tp = np.cumsum(np.asarray(hits, dtype=np.float64)[order]) if hits else np.zeros(0)
+    precision = tp / np.arange(1, len(tp) + 1)
+    recall = tp / ground_truth
+    envelope = np.maximum.accumulate(precision[::-1])[::-1] if len(precision) else precision
+    previous = np.concatenate([[0.0], recall[:-1]]) if len(recall) else recall
+    return float(np.sum((recall - previous) * envelope))
+
+
+def match_flags(detections: list[tuple[str, float, Box]], truth: list[tuple[str, Box]],
+                iou_threshold: float = 0.5) -> list[bool]:
+    """Per detection, whether VOC matching (as ``ogamus.perception.metrics.match_detections``) makes it a hit.
+
+    Matching runs in order of decreasing score, so the flags of the detections above any score threshold
+    are the ones that matching only those detections would give: one pass serves every threshold.
+    """
+    from ogamus.perception.boxes import box_iou
+
+    used = [False] * len(truth)
+    flags = [False] * len(detections)
+    for i in sorted(range(len(detections)), key=lambda i: -detections[i][1]):
+        cls, _, box = detections[i]
+        best, best_iou = -1, iou_threshold
+        for j, (tcls, tbox) in enumerate(truth):
+            if used[j] or tcls != cls:
+                continue
+            iou = box_iou(box, tbox)
+            if iou >= best_iou:
+                best, best_iou = j, iou
+        if best >= 0:
+            used[best] = True
+            flags[i] = True
+    return flags
+
+
+@torch.no_grad()
+def detector_scores(model: nn.Module, a: dict[str, NDArray[Any]], floor: float = 0.05,
+                    max_detections: int = 100) -> dict[str, Any]:
+    """mAP@0.5 over the classes present, and precision/recall at each of ``SCORE_THRESHOLDS``, on an array set."""
+    from ogamus.learning.models import decode_detections
+
+    model.eval()
+    per_class: dict[str, tuple[list[float], list[bool]]] = {}
+    truth_count: dict[str, int] = {}
+    all_scores: list[float] = []
+    all_hits: list[bool] = []
+    for start in range(0, len(a["images"]), 32):
+        images = a["images"][start:start + 32]
+        x = torch.from_numpy(np.ascontiguousarray(images.transpose(0, 3, 1, 2))).float() / 255.0
+        heat, box = model(x)
+        for j in range(len(images)):
+            sel = a["frame"] == start + j
+            truth = [(CLASSES[c], tuple(b)) for c, b in zip(a["labels"][sel].tolist(), a["boxes"][sel].tolist(),
+                                                              strict=True)]
+            for cls, _ in truth:
+                truth_count[cls] = truth_count.get(cls, 0) + 1
+            found = [(CLASSES[c], s, tuple(round(v) for v in xyxy))
+                     for c, s, xyxy in decode_detections(heat[j], box[j], floor, max_detections, 1.0, 1.0)]
+            for (cls, score, _), hit in zip(found, match_flags(found, truth), strict=True):  # type: ignore[arg-type]
+                s, h = per_class.setdefault(cls, ([], []))
+                s.append(score)
+                h.append(hit)
+                all_scores.append(score)
+                all_hits.append(hit)
+    aps = [average_precision(*per_class.get(c, ([], [])), n) for c, n in truth_count.items()]
+    ground_truth = sum(truth_count.values())
+    scores_arr, hits_arr = np.asarray(all_scores), np.asarray(all_hits, dtype=bool)
+    at: dict[float, dict[str, float]] = {}
+    for t in SCORE_THRESHOLDS:
+        keep = scores_arr >= t
+        detections, tp = int(keep.sum()), int((hits_arr & keep).sum())
+        at[t] = {"precision": tp / detections if detections else 1.0, "recall": tp / ground_truth if ground_truth
+                 else 1.0, "detections": detections, "ground_truth": ground_truth}
+    return {"map50": float(np.mean(aps)) if aps else 0.0, "at": at}
+
+
+def best_f1_threshold(scores: dict[str, Any]) -> float:
+    def f1(v: dict[str, float]) -> float:
+        p, r = v["precision"], v["recall"]
+        return 2 * p * r / (p + r) if p + r > 0 else 0.0
+
+    return max(SCORE_THRESHOLDS, key=lambda t: (f1(scores["at"][t]), t))
 
 
 @torch.no_grad()
@@ -352,13 +529,13 @@ def detector_metrics(model: nn.Module, a: dict[str, NDArray[Any]], score_thresho
 
 
 def _finish(out: Path, kind: str, model: nn.Module, data: Path, config: TrainConfig, fit: dict[str, Any],
-            metrics: dict[str, Any], n_train: int, n_val: int) -> dict[str, Any]:
+            metrics: dict[str, Any], n_train: int, n_val: int, more: dict[str, Any] | None = None) -> dict[str, Any]:
     cards = {split: read_card(data / split) for split in ("train", "val")}
     extra = {"seed": config.seed, "train_config": config.to_dict(), "val_metrics": metrics,
              "fit": {k: v for k, v in fit.items() if k != "history"}, "history": fit["history"],
              "data": {"folder": str(data), "train_samples": n_train, "val_samples": n_val,
                       "seed_ranges": {s: list(c.seed_range) for s, c in cards.items()}},
-             "torch": str(torch.__version__)}
+             "torch": str(torch.__version__), **(more or {})}
     return save_checkpoint(out, kind, model, extra)
 
 
