@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -456,31 +456,19 @@ def match_flags(detections: list[tuple[str, float, Box]], truth: list[tuple[str,
 def detector_scores(model: nn.Module, a: dict[str, NDArray[Any]], floor: float = 0.05,
                     max_detections: int = 100) -> dict[str, Any]:
     """mAP@0.5 over the classes present, and precision/recall at each of ``SCORE_THRESHOLDS``, on an array set."""
-    from ogamus.learning.models import decode_detections
-
-    model.eval()
     per_class: dict[str, tuple[list[float], list[bool]]] = {}
     truth_count: dict[str, int] = {}
     all_scores: list[float] = []
     all_hits: list[bool] = []
-    for start in range(0, len(a["images"]), 32):
-        images = a["images"][start:start + 32]
-        x = torch.from_numpy(np.ascontiguousarray(images.transpose(0, 3, 1, 2))).float() / 255.0
-        heat, box = model(x)
-        for j in range(len(images)):
-            sel = a["frame"] == start + j
-            truth = [(CLASSES[c], tuple(b)) for c, b in zip(a["labels"][sel].tolist(), a["boxes"][sel].tolist(),
-                                                              strict=True)]
-            for cls, _ in truth:
-                truth_count[cls] = truth_count.get(cls, 0) + 1
-            found = [(CLASSES[c], s, tuple(round(v) for v in xyxy))
-                     for c, s, xyxy in decode_detections(heat[j], box[j], floor, max_detections, 1.0, 1.0)]
-            for (cls, score, _), hit in zip(found, match_flags(found, truth), strict=True):  # type: ignore[arg-type]
-                s, h = per_class.setdefault(cls, ([], []))
-                s.append(score)
-                h.append(hit)
-                all_scores.append(score)
-                all_hits.append(hit)
+    for found, truth in _decoded_frames(model, a, floor, max_detections):
+        for cls, _ in truth:
+            truth_count[cls] = truth_count.get(cls, 0) + 1
+        for (cls, score, _), hit in zip(found, match_flags(found, truth), strict=True):  # type: ignore[arg-type]
+            s, h = per_class.setdefault(cls, ([], []))
+            s.append(score)
+            h.append(hit)
+            all_scores.append(score)
+            all_hits.append(hit)
     aps = [average_precision(*per_class.get(c, ([], [])), n) for c, n in truth_count.items()]
     ground_truth = sum(truth_count.values())
     scores_arr, hits_arr = np.asarray(all_scores), np.asarray(all_hits, dtype=bool)
@@ -491,6 +479,27 @@ def detector_scores(model: nn.Module, a: dict[str, NDArray[Any]], floor: float =
         at[t] = {"precision": tp / detections if detections else 1.0, "recall": tp / ground_truth if ground_truth
                  else 1.0, "detections": detections, "ground_truth": ground_truth}
     return {"map50": float(np.mean(aps)) if aps else 0.0, "at": at}
+
+
+@torch.no_grad()
+def _decoded_frames(
+    model: nn.Module, a: dict[str, NDArray[Any]], floor: float, max_detections: int
+) -> Iterator[tuple[list[tuple[str, float, tuple[int, ...]]], list[tuple[str, tuple[Any, ...]]]]]:
+    """Per frame of an array set: the model's decoded detections (class, score, box) and the GT boxes."""
+    from ogamus.learning.models import decode_detections
+
+    model.eval()
+    for start in range(0, len(a["images"]), 32):
+        images = a["images"][start:start + 32]
+        x = torch.from_numpy(np.ascontiguousarray(images.transpose(0, 3, 1, 2))).float() / 255.0
+        heat, box = model(x)
+        for j in range(len(images)):
+            sel = a["frame"] == start + j
+            truth = [(CLASSES[c], tuple(b)) for c, b in zip(a["labels"][sel].tolist(), a["boxes"][sel].tolist(),
+                                                              strict=True)]
+            found = [(CLASSES[c], s, tuple(round(v) for v in xyxy))
+                     for c, s, xyxy in decode_detections(heat[j], box[j], floor, max_detections, 1.0, 1.0)]
+            yield found, truth
 
 
 def best_f1_threshold(scores: dict[str, Any]) -> float:
@@ -505,22 +514,12 @@ def best_f1_threshold(scores: dict[str, Any]) -> float:
 def detector_metrics(model: nn.Module, a: dict[str, NDArray[Any]], score_threshold: float = 0.3) -> dict[str, float]:
     """Precision / recall at IoU 0.5 (VOC matching, ``ogamus.perception.metrics``) on a detector array set."""
     from ogamus.core.types import Detection
-    from ogamus.learning.models import decode_detections
     from ogamus.perception.metrics import DetectionCounts, match_detections
 
-    model.eval()
     total = DetectionCounts()
-    for start in range(0, len(a["images"]), 32):
-        images = a["images"][start:start + 32]
-        x = torch.from_numpy(np.ascontiguousarray(images.transpose(0, 3, 1, 2))).float() / 255.0
-        heat, box = model(x)
-        for j in range(len(images)):
-            sel = a["frame"] == start + j
-            truth = [(CLASSES[c], tuple(b)) for c, b in zip(a["labels"][sel].tolist(), a["boxes"][sel].tolist(),
-                                                              strict=True)]
-            found = [Detection(CLASSES[c], s, tuple(round(v) for v in xyxy))  # type: ignore[arg-type]
-                     for c, s, xyxy in decode_detections(heat[j], box[j], score_threshold, 100, 1.0, 1.0)]
-            total = total + match_detections(found, truth)
+    for found, truth in _decoded_frames(model, a, score_threshold, 100):
+        detections = [Detection(cls, score, box) for cls, score, box in found]  # type: ignore[arg-type]
+        total = total + match_detections(detections, truth)
     return {"precision": total.precision, "recall": total.recall, "ground_truth": total.ground_truth,
             "detections": total.detections, "score_threshold": score_threshold}
 
