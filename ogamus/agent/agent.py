@@ -382,7 +382,9 @@ class _Episode:
         Closed-world reasoning would take ``(not (open laptop_3))`` as proven for a laptop whose state
         nobody ever saw (a false detection, say); the agent then stops at once. So for predicates the
         goal only negates, an unknown atom counts against the goal: it is false only when a predictor
-        reported it false (p <= eps) or when the agent's own successful action made it false.
+        reported it false (p <= eps) about an object the agent has inspected (been close to and seen),
+        or when the agent's own successful action made it false. A drawer seen from across the room is
+        easily taken for closed; from up close, much less often.
         """
         if not self.negated_only:
             return set()
@@ -391,7 +393,8 @@ class _Episode:
         for predicate in self.negated_only:
             for oid, cls in objects.items():
                 atom = Atom(predicate, (oid,))
-                if cls not in self.goal_types or atom in belief.state or atom in known_false:
+                inspected = Atom("inspected", (oid,)) in belief.state
+                if cls not in self.goal_types or atom in belief.state or (atom in known_false and inspected):
                     continue
                 if Atom("manipulated", (oid,)) in belief.state:
                     continue  # we changed it ourselves: the state's action effects know
