@@ -318,24 +318,25 @@ class _Episode:
         self.unseen_arrivals[target_id] += 1
         if self.unseen_arrivals[target_id] >= UNSEEN_ARRIVALS_TO_GIVE_UP:
             self.unseen_arrivals[target_id] = 0
-            self.failed_objects[target_id] += 1
-            self.failed_from[target_id] = self.pose
+            self._blame(target_id)
             self.plan_message = f"gave up on {target_id}: not in view on arrival"
 
-    def _check_put(self, belief: Belief) -> None:
+    def _check_put(self, item: str, receptacle: str, belief: Belief) -> None:
         """After a Put, perception says where the object is. Not on the receptacle we aimed at (it landed
         on a plate there, or on the counter beside the sink): aim elsewhere next time, and after
         repeated misses try another receptacle."""
-        assert self.put_to_check is not None
-        item, receptacle = self.put_to_check
-        self.put_to_check = None
         if any(Atom(p, (item, receptacle)) in belief.state for p in ("on", "inside")):
             return
         self.put_misses[receptacle] += 1
-        self.failed_objects[receptacle] += 1
-        self.failed_from[receptacle] = self.pose
+        self._blame(receptacle)
         self.plan_message = f"{item} did not land on {receptacle}"
         self.plan, self.routine, self.need_plan = [], None, True
+
+    def _blame(self, object_id: str) -> None:
+        """One failure on an object (two and it is left out of plans); the next approach comes from
+        another side of it than where the agent stands now."""
+        self.failed_objects[object_id] += 1
+        self.failed_from[object_id] = self.pose
 
     def _give_up(self, routine: _Routine, why: str) -> None:
         if routine.primitive is not None and routine.primitive.kind is ActionKind.PUT and routine.step is not None:
@@ -343,8 +344,7 @@ class _Episode:
             # the receptacle only if that happens again
             self.failed_objects[routine.step.args[0]] += 2
         if routine.target_id is not None:
-            self.failed_objects[routine.target_id] += 1
-            self.failed_from[routine.target_id] = self.pose
+            self._blame(routine.target_id)
         elif routine.step is None and routine.goal is not None:
             self.explorer.mark_unreachable(routine.goal)
         self.plan_message = f"gave up on {routine.label}: {why}"
@@ -407,7 +407,9 @@ class _Episode:
         self.camera_height = observation.pose.z
         just_put = observation.last_action is not None and observation.last_action.kind is ActionKind.PUT
         if not just_put and self.put_to_check is not None:
-            self._check_put(belief)
+            item, receptacle = self.put_to_check
+            self.put_to_check = None
+            self._check_put(item, receptacle, belief)
         if self.goal_reached(belief):
             if just_put and self.put_to_check is not None:
                 # the Put's effect is what we meant, not yet what we saw: look once more before stopping
@@ -589,8 +591,7 @@ class _Episode:
         primitive = _PRIMITIVES.get(_base_name(name))
         if primitive is not None:
             return _Routine(label, step, "primitive", goal=goal, target_id=target.id,
-                            primitive=Action(primitive, _aim(primitive, target, belief, self.put_misses[target.id]),
-                                             target.id),
+                            primitive=Action(primitive, target.position, target.id),  # aimed when used
                             viewpoint=viewpoint is not None)
         return _Routine(label, step, "navigate", goal=goal, target_id=target.id, viewpoint=viewpoint is not None)
 
