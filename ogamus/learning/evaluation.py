@@ -1,6 +1,8 @@
 """``eval-perception``: every detector and every predictor's ``open``/``on``/``inside`` against ground truth.
 
-Detectors: object-level precision/recall at IoU 0.5 (``ogamus.perception.metrics``) over every frame.
+Detectors: object-level precision/recall at IoU 0.5 (``ogamus.perception.metrics``) over every frame, at
+the detector's own score threshold, and mAP@0.5 over its ranked detections (a plug-in that takes a
+``score_threshold`` is asked down to ``AP_SCORE_FLOOR`` for the ranking; others rank what they return).
 Predictors: each recording is re-perceived with the ``gt`` detector and the predictor under test; at
 every frame the predictor's answer is compared with the ground-truth atoms over the belief objects
 seen in that frame and matched to a GT object (``match_ground_truth``). An atom counts as predicted
@@ -10,6 +12,7 @@ both sides, so predictors that remember or guess beyond the frame are judged on 
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,9 +22,10 @@ from ogamus.belief.predictors import PREDICTORS, PredicatePredictor, match_groun
 from ogamus.core.errors import ConfigError, PluginError
 from ogamus.core.types import Atom, Belief, ObjectBelief, Observation
 from ogamus.perception.detectors import DETECTORS
-from ogamus.perception.metrics import DetectionCounts, match_detections
+from ogamus.perception.metrics import DetectionCounts, RankedHits, match_detections
 
 PREDICATES: tuple[str, ...] = ("open", "on", "inside")
+AP_SCORE_FLOOR = 0.05  # the lowest score a thresholded detector is asked for when ranking for mAP
 
 
 @dataclass
@@ -67,13 +71,13 @@ class PerceptionReport:
 
     def table(self) -> str:
         rows = [f"{self.frames} frames from {len(self.recordings)} recording(s)", "",
-                f"{'detector':<12} {'P@0.5':>7} {'R@0.5':>7} {'dets':>7} {'gt':>7}"]
+                f"{'detector':<12} {'P@0.5':>7} {'R@0.5':>7} {'mAP@0.5':>8} {'dets':>7} {'gt':>7}"]
         for name, d in self.detectors.items():
             if "error" in d:
                 rows.append(f"{name:<12} unavailable: {d['error']}")
             else:
-                rows.append(f"{name:<12} {d['precision']:>7.3f} {d['recall']:>7.3f} {d['detections']:>7} "
-                            f"{d['ground_truth']:>7}")
+                rows.append(f"{name:<12} {d['precision']:>7.3f} {d['recall']:>7.3f} {d['map50']:>8.3f} "
+                            f"{d['detections']:>7} {d['ground_truth']:>7}")
         rows += ["", f"{'predictor':<12} " + " ".join(f"{p + ' P':>9} {p + ' R':>9} {'n':>6}" for p in PREDICATES)]
         for name, d in self.predictors.items():
             if "error" in d:
@@ -111,18 +115,24 @@ def evaluate_detectors(episodes: Sequence[Sequence[Observation]], names: Sequenc
 
     out: dict[str, dict[str, Any]] = {}
     for name in names:
-        detector, error = _create(DETECTORS, name, (args or {}).get(name, {}))
+        config = dict((args or {}).get(name, {}))
+        detector, error = _create(DETECTORS, name, config)
         if detector is None:
             out[name] = {"error": error}
             continue
-        total = DetectionCounts()
+        # mAP ranks every detection down to AP_SCORE_FLOOR when the plug-in takes a threshold, else what it gives
+        thresholded = "score_threshold" in inspect.signature(DETECTORS.factory(name)).parameters
+        ranking = DETECTORS.create(name, **{**config, "score_threshold": AP_SCORE_FLOOR}) if thresholded else detector
+        total, ranked = DetectionCounts(), RankedHits()
         for frames in episodes:
             for obs in frames:
                 assert obs.ground_truth is not None  # checked by _frames
                 truth = [(b.object.type, b.bbox) for b in ground_truth_boxes(obs.ground_truth)]
                 total = total + match_detections(detector.detect(obs), truth)
+                ranked.add([(d.cls, d.score, d.bbox) for d in ranking.detect(obs)], truth)
         out[name] = {"precision": total.precision, "recall": total.recall, "detections": total.detections,
-                     "ground_truth": total.ground_truth, "true_positives": total.true_positives}
+                     "ground_truth": total.ground_truth, "true_positives": total.true_positives,
+                     "map50": ranked.mean_average_precision()}
     return out
 
 

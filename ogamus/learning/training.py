@@ -25,10 +25,10 @@ from torch.nn import functional as F
 
 from ogamus.core.classes import CLASSES
 from ogamus.core.errors import ConfigError
-from ogamus.core.types import Box
-from ogamus.learning.checkpoints import save_checkpoint
+from ogamus.learning.checkpoints import load_checkpoint, save_checkpoint
 from ogamus.learning.datasets import DatasetError, load_arrays, read_card
 from ogamus.learning.models import DETECTOR_INPUT, DETECTOR_STRIDE, CenterNetDetector, OpenClassifier, RelationMLP
+from ogamus.perception.metrics import RankedHits
 
 KINDS = ("detector", "open", "on")
 
@@ -46,6 +46,7 @@ class TrainConfig:
     width: int = 16  # conv width of the open classifier and the detector; hidden/8 of the relation MLP
     augment: bool = True  # detector: zoom windows and colour jitter besides the flips
     save_every_best: bool = False  # detector: rewrite ``out`` whenever validation mAP improves (long runs)
+    init: str | None = None  # start from this checkpoint's weights (same kind; its architecture wins over width)
 
     def __post_init__(self) -> None:
         for name in ("epochs", "batch_size", "patience", "threads", "width"):
@@ -57,7 +58,7 @@ class TrainConfig:
     def to_dict(self) -> dict[str, Any]:
         return {"epochs": self.epochs, "seed": self.seed, "batch_size": self.batch_size, "lr": self.lr,
                 "weight_decay": self.weight_decay, "patience": self.patience, "width": self.width,
-                "augment": self.augment}
+                "augment": self.augment, "init": self.init}
 
 
 Batch = tuple[torch.Tensor, ...]
@@ -69,6 +70,14 @@ def _seed_everything(config: TrainConfig) -> torch.Generator:
     torch.set_num_threads(config.threads)
     torch.use_deterministic_algorithms(True)
     return torch.Generator().manual_seed(config.seed)
+
+
+def _initial_model(kind: str, config: TrainConfig, fresh: Callable[[], nn.Module]) -> tuple[nn.Module, bool]:
+    """A new model, or the one stored at ``config.init`` (fine-tuning); the flag says which."""
+    if config.init is None:
+        return fresh(), False
+    model, _ = load_checkpoint(config.init, kind)
+    return model, True
 
 
 def _batches(tensors: Batch, size: int, generator: torch.Generator | None) -> list[Batch]:
@@ -160,7 +169,7 @@ def _augment_crops(batch: Batch, generator: torch.Generator) -> Batch:
 def train_open(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]:
     generator = _seed_everything(config)
     train, val = _open_tensors(data / "train", "train"), _open_tensors(data / "val", "val")
-    model = OpenClassifier(len(CLASSES), width=config.width)
+    model, _ = _initial_model("open", config, lambda: OpenClassifier(len(CLASSES), width=config.width))
     positives = float(train[3].sum())
     pos_weight = torch.tensor(math.sqrt(max(1.0, len(train[3]) - positives) / max(1.0, positives)))
 
@@ -194,10 +203,11 @@ def relation_probabilities(model: nn.Module, features: torch.Tensor, item: torch
 def train_relation(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]:
     generator = _seed_everything(config)
     train, val = _relation_tensors(data / "train", "train"), _relation_tensors(data / "val", "val")
-    model = RelationMLP(len(CLASSES), hidden=8 * config.width)
-    features = train[0]
-    model.mean.copy_(features.mean(0))  # type: ignore[operator]
-    model.std.copy_(features.std(0).clamp_min(1e-3))  # type: ignore[operator]
+    model, resumed = _initial_model("on", config, lambda: RelationMLP(len(CLASSES), hidden=8 * config.width))
+    if not resumed:  # a fine-tuned model keeps the feature normalisation its weights were learned under
+        features = train[0]
+        model.mean.copy_(features.mean(0))  # type: ignore[operator]
+        model.std.copy_(features.std(0).clamp_min(1e-3))  # type: ignore[operator]
     counts = torch.bincount(train[3], minlength=3).float().clamp_min(1.0)
     weight = (counts.sum() / counts).sqrt()
     weight = weight / weight.mean()
@@ -341,7 +351,7 @@ def train_detector(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]
 
     generator = _seed_everything(config)
     train, val = _detector_arrays(data / "train", "train"), _detector_arrays(data / "val", "val")
-    model = CenterNetDetector(len(CLASSES), width=config.width)
+    model, _ = _initial_model("detector", config, lambda: CenterNetDetector(len(CLASSES), width=config.width))
     optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
     n_train, n_val = len(train["images"]), len(val["images"])
     no_flip = np.zeros(n_val, dtype=bool)
@@ -413,64 +423,17 @@ def _save_detector(out: Path, model: nn.Module, data: Path, config: TrainConfig,
 SCORE_THRESHOLDS: tuple[float, ...] = tuple(round(0.05 * k, 2) for k in range(1, 19))
 
 
-def average_precision(scores: list[float], hits: list[bool], ground_truth: int) -> float:
-    """VOC all-point interpolated AP of one class: area under the precision envelope over recall."""
-    if ground_truth == 0:
-        return float("nan")
-    order = np.argsort(-np.asarray(scores, dtype=np.float64), kind="stable")
-    tp = np.cumsum(np.asarray(hits, dtype=np.float64)[order]) if hits else np.zeros(0)
-    precision = tp / np.arange(1, len(tp) + 1)
-    recall = tp / ground_truth
-    envelope = np.maximum.accumulate(precision[::-1])[::-1] if len(precision) else precision
-    previous = np.concatenate([[0.0], recall[:-1]]) if len(recall) else recall
-    return float(np.sum((recall - previous) * envelope))
-
-
-def match_flags(detections: list[tuple[str, float, Box]], truth: list[tuple[str, Box]],
-                iou_threshold: float = 0.5) -> list[bool]:
-    """Per detection, whether VOC matching (as ``ogamus.perception.metrics.match_detections``) makes it a hit.
-
-    Matching runs in order of decreasing score, so the flags of the detections above any score threshold
-    are the ones that matching only those detections would give: one pass serves every threshold.
-    """
-    from ogamus.perception.boxes import box_iou
-
-    used = [False] * len(truth)
-    flags = [False] * len(detections)
-    for i in sorted(range(len(detections)), key=lambda i: -detections[i][1]):
-        cls, _, box = detections[i]
-        best, best_iou = -1, iou_threshold
-        for j, (tcls, tbox) in enumerate(truth):
-            if used[j] or tcls != cls:
-                continue
-            iou = box_iou(box, tbox)
-            if iou >= best_iou:
-                best, best_iou = j, iou
-        if best >= 0:
-            used[best] = True
-            flags[i] = True
-    return flags
-
-
 @torch.no_grad()
 def detector_scores(model: nn.Module, a: dict[str, NDArray[Any]], floor: float = 0.05,
                     max_detections: int = 100) -> dict[str, Any]:
     """mAP@0.5 over the classes present, and precision/recall at each of ``SCORE_THRESHOLDS``, on an array set."""
-    per_class: dict[str, tuple[list[float], list[bool]]] = {}
-    truth_count: dict[str, int] = {}
+    ranked = RankedHits()
     all_scores: list[float] = []
     all_hits: list[bool] = []
     for found, truth in _decoded_frames(model, a, floor, max_detections):
-        for cls, _ in truth:
-            truth_count[cls] = truth_count.get(cls, 0) + 1
-        for (cls, score, _), hit in zip(found, match_flags(found, truth), strict=True):  # type: ignore[arg-type]
-            s, h = per_class.setdefault(cls, ([], []))
-            s.append(score)
-            h.append(hit)
-            all_scores.append(score)
-            all_hits.append(hit)
-    aps = [average_precision(*per_class.get(c, ([], [])), n) for c, n in truth_count.items()]
-    ground_truth = sum(truth_count.values())
+        all_hits += ranked.add(found, truth)  # type: ignore[arg-type]
+        all_scores += [score for _, score, _ in found]
+    ground_truth = sum(ranked.truth.values())
     scores_arr, hits_arr = np.asarray(all_scores), np.asarray(all_hits, dtype=bool)
     at: dict[float, dict[str, float]] = {}
     for t in SCORE_THRESHOLDS:
@@ -478,7 +441,7 @@ def detector_scores(model: nn.Module, a: dict[str, NDArray[Any]], floor: float =
         detections, tp = int(keep.sum()), int((hits_arr & keep).sum())
         at[t] = {"precision": tp / detections if detections else 1.0, "recall": tp / ground_truth if ground_truth
                  else 1.0, "detections": detections, "ground_truth": ground_truth}
-    return {"map50": float(np.mean(aps)) if aps else 0.0, "at": at}
+    return {"map50": ranked.mean_average_precision(), "at": at}
 
 
 @torch.no_grad()

@@ -41,8 +41,8 @@ def test_eval_perception_puts_every_plugin_in_one_table(recordings: dict[str, Pa
                                                              "on_weights": str(weights["on"])}})
     assert report.frames > 0
     gt = report.detectors["gt"]
-    assert gt["precision"] == gt["recall"] == 1.0 and gt["ground_truth"] > 0
-    assert report.detectors["noisy-gt"]["recall"] < 1.0
+    assert gt["precision"] == gt["recall"] == gt["map50"] == 1.0 and gt["ground_truth"] > 0
+    assert report.detectors["noisy-gt"]["recall"] < 1.0 and report.detectors["noisy-gt"]["map50"] < 1.0
     assert 0.0 <= report.detectors["learned"]["precision"] <= 1.0
     assert set(report.predictors["learned"]) == {"open", "on", "inside"}
     oracle = report.predictors["gt"]

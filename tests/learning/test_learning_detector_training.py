@@ -17,13 +17,11 @@ from ogamus.learning.training import (
     TrainConfig,
     _learning_rate,
     _zoom_boxes,
-    average_precision,
     best_f1_threshold,
     detector_targets,
-    match_flags,
 )
 from ogamus.perception.detectors import DETECTORS
-from ogamus.perception.metrics import match_detections
+from ogamus.perception.metrics import RankedHits, average_precision, match_detections, match_flags
 
 
 def _random_frame(rng: np.random.Generator) -> tuple[list[tuple[str, float, tuple[int, int, int, int]]],
@@ -100,3 +98,14 @@ def test_detector_default_threshold_comes_from_its_checkpoint(weights: dict[str,
     assert 0.0 < meta["score_threshold"] < 1.0 and "map50" in meta["val_metrics"]["detector"]
     assert DETECTORS.create("learned", weights=str(weights["detector"])).score_threshold == meta["score_threshold"]
     assert DETECTORS.create("learned", weights=str(weights["detector"]), score_threshold=0.7).score_threshold == 0.7
+
+
+def test_ranked_hits_average_over_classes_with_ground_truth() -> None:
+    ranked = RankedHits()
+    box = (10, 10, 50, 50)
+    flags = ranked.add([("apple", 0.9, box), ("apple", 0.8, (100, 100, 140, 140)), ("mug", 0.7, box)],
+                       [("apple", box), ("cup", box)])
+    assert flags == [True, False, False]
+    # apple: one hit ranked first, AP 1.0; cup: never found, AP 0.0; mug has no ground truth and does not count
+    assert ranked.mean_average_precision() == pytest.approx(0.5)
+    assert RankedHits().mean_average_precision() == 0.0

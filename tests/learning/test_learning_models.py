@@ -120,3 +120,24 @@ def test_learned_predictor_answers_open_on_and_geometric_atoms(weights: dict[str
         assert all(seen.get(a.args[0]) == "fridge" for a in out if a.predicate == "open"), out
         assert all(a.args[0] in seen and a.args[1] in seen for a in out if a.predicate in ("on", "inside")), out
     assert {"open", "on", "viewing"} <= predicates, predicates
+
+
+@pytest.mark.parametrize("kind", ["open", "on", "detector"])
+def test_fine_tuning_starts_from_the_given_checkpoint(kind: str, weights: dict[str, Path], dataset: Path,
+                                                     tmp_path: Path) -> None:
+    start, _ = load_checkpoint(weights[kind], kind)
+    tiny_lr = TrainConfig(epochs=1, seed=5, batch_size=16, width=9, lr=1e-9, progress=False, init=str(weights[kind]))
+    meta = train(kind, dataset, tmp_path / "tuned.pt", tiny_lr)
+    tuned, _ = load_checkpoint(tmp_path / "tuned.pt", kind)
+    assert meta["arch"] == json.loads(weights[kind].with_suffix(".json").read_text())["arch"]  # not width 9
+    assert meta["train_config"]["init"] == str(weights[kind])
+    before, after = dict(start.named_parameters()), dict(tuned.named_parameters())
+    # a learning rate of 1e-9 leaves the weights where the checkpoint had them (a fresh model's are elsewhere;
+    # batch-norm running statistics move regardless, so only parameters are compared)
+    assert before.keys() == after.keys()
+    assert all(torch.allclose(before[k], after[k], atol=1e-6) for k in before)
+
+
+def test_fine_tuning_from_another_kind_fails_clearly(weights: dict[str, Path], dataset: Path, tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="'open' checkpoint, expected 'on'"):
+        train("on", dataset, tmp_path / "x.pt", TrainConfig(epochs=1, progress=False, init=str(weights["open"])))
