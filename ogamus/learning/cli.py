@@ -54,6 +54,9 @@ def add_train_parser(sub: Any) -> None:
     parser.add_argument("--patience", type=int, default=5, help="epochs without a better validation loss")
     parser.add_argument("--width", type=int, default=16, help="model width (conv channels; MLP hidden / 8)")
     parser.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
+    parser.add_argument("--operating-precision", type=float, default=None,
+                        help="detector: default score threshold = highest recall at this validation precision "
+                             "(default: best F1)")
     parser.add_argument("--init", type=Path, default=None,
                         help="fine-tune: start from the weights of this checkpoint (same kind; its width wins)")
     parser.add_argument("--no-augment", dest="augment", action="store_false",
@@ -110,7 +113,8 @@ def train_command(args: argparse.Namespace) -> int:
     config = TrainConfig(epochs=args.epochs, seed=args.seed, batch_size=batch, lr=args.lr, patience=args.patience,
                          width=args.width, threads=args.threads, progress=not args.json,
                          augment=args.augment, save_every_best=args.save_every_best,
-                         init=None if args.init is None else str(args.init))
+                         init=None if args.init is None else str(args.init),
+                         operating_precision=args.operating_precision)
     meta = train(args.kind, args.data, args.out, config)
     if args.json:
         print(json.dumps({k: v for k, v in meta.items() if k != "history"}, indent=1))

@@ -133,19 +133,31 @@ class LearnedDetector:
         return sorted(found, key=detection_sort_key)
 
 
+def use_threads(threads: int) -> None:
+    """Torch's intra-op threads for this process (a process-wide torch setting). The agent runs one
+    224x224 frame or a few dozen crops at a time: on 2 cores a second thread costs more in hand-offs than
+    it gains (an episode took 45 s instead of 24 s), and pool workers would oversubscribe the cores."""
+    if threads < 1:
+        raise ConfigError(f"threads must be >= 1, got {threads}")
+    torch.set_num_threads(threads)
+
+
 def make_predictor(open_weights: str, on_weights: str, report_floor: float = 0.05, one_support: bool = True,
-                   **geometric: Any) -> LearnedPredictor:
+                   threads: int = 1, **geometric: Any) -> LearnedPredictor:
     from ogamus.learning.checkpoints import load_checkpoint
 
+    use_threads(threads)
     open_model, _ = load_checkpoint(open_weights, "open")
     relation_model, _ = load_checkpoint(on_weights, "on")
     return LearnedPredictor(open_model, relation_model, GeometricPredictor(**geometric), report_floor, one_support)
 
 
-def make_detector(weights: str, score_threshold: float | None = None, max_detections: int = 50) -> LearnedDetector:
+def make_detector(weights: str, score_threshold: float | None = None, max_detections: int = 50,
+                  threads: int = 1) -> LearnedDetector:
     """``score_threshold`` None: the checkpoint's own (chosen on validation when trained), else 0.3."""
     from ogamus.learning.checkpoints import load_checkpoint
 
+    use_threads(threads)
     model, meta = load_checkpoint(weights, "detector")
     if score_threshold is None:
         score_threshold = float(meta.get("score_threshold", 0.3))

@@ -25,21 +25,21 @@ def default_weights(kind: str) -> str:
 
 
 def learned_predictor(open_weights: str | None = None, on_weights: str | None = None, report_floor: float = 0.05,
-                      one_support: bool = True, **geometric: Any) -> LearnedPredictor:
+                      one_support: bool = True, threads: int = 1, **geometric: Any) -> LearnedPredictor:
     """``open`` and ``on``/``inside`` from trained models, ``close_to``/``viewing`` from ``geometric``."""
     from ogamus.learning.inference import make_predictor
 
     return make_predictor(open_weights or default_weights("open"), on_weights or default_weights("on"),
-                          report_floor, one_support, **geometric)
+                          report_floor, one_support, threads, **geometric)
 
 
 def learned_detector(weights: str | None = None, score_threshold: float | None = None,
-                     max_detections: int = 50) -> LearnedDetector:
+                     max_detections: int = 50, threads: int = 1) -> LearnedDetector:
     """The CenterNet-style detector trained by ``ogamus train detector``; the default ``score_threshold``
-    is the checkpoint's, chosen on validation (best F1) by the training."""
+    is the checkpoint's, chosen on validation by the training. ``threads``: torch's, for the process."""
     from ogamus.learning.inference import make_detector
 
-    return make_detector(weights or default_weights("detector"), score_threshold, max_detections)
+    return make_detector(weights or default_weights("detector"), score_threshold, max_detections, threads)
 
 
 PREDICTORS.add(LEARNED, learned_predictor)  # this module runs once per process; a duplicate name raises

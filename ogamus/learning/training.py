@@ -47,18 +47,24 @@ class TrainConfig:
     augment: bool = True  # detector: zoom windows and colour jitter besides the flips
     save_every_best: bool = False  # detector: rewrite ``out`` whenever validation mAP improves (long runs)
     init: str | None = None  # start from this checkpoint's weights (same kind; its architecture wins over width)
+    operating_precision: float | None = None  # detector: default threshold of best recall at this val precision
 
     def __post_init__(self) -> None:
-        for name in ("epochs", "batch_size", "patience", "threads", "width"):
+        for name in ("batch_size", "patience", "threads", "width"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.epochs < (0 if self.init is not None else 1):
+            raise ConfigError(f"epochs must be >= 1 (0 only with init: keep its weights, re-select the detector's "
+                              f"threshold), got {self.epochs}")
         if not self.lr > 0:
             raise ConfigError(f"lr must be > 0, got {self.lr}")
+        if self.operating_precision is not None and not 0.0 < self.operating_precision < 1.0:
+            raise ConfigError(f"operating_precision must be in (0, 1), got {self.operating_precision}")
 
     def to_dict(self) -> dict[str, Any]:
         return {"epochs": self.epochs, "seed": self.seed, "batch_size": self.batch_size, "lr": self.lr,
                 "weight_decay": self.weight_decay, "patience": self.patience, "width": self.width,
-                "augment": self.augment, "init": self.init}
+                "augment": self.augment, "init": self.init, "operating_precision": self.operating_precision}
 
 
 Batch = tuple[torch.Tensor, ...]
@@ -411,16 +417,16 @@ def train_detector(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]
 def _save_detector(out: Path, model: nn.Module, data: Path, config: TrainConfig, history: list[dict[str, float]],
                    best_epoch: int, best_map: float, started: float, val: dict[str, NDArray[Any]], n_train: int,
                    n_val: int) -> dict[str, Any]:
-    fit = {"best_epoch": best_epoch, "val_map50": best_map, "epochs_run": len(history), "history": history,
-           "train_seconds": round(time.perf_counter() - started, 2)}
     scores = detector_scores(model, val)
-    threshold = best_f1_threshold(scores)
+    fit = {"best_epoch": best_epoch, "val_map50": best_map if history else scores["map50"],
+           "epochs_run": len(history), "history": history, "train_seconds": round(time.perf_counter() - started, 2)}
+    threshold = operating_threshold(scores, config.operating_precision)
     metrics = {"detector": {**scores["at"][threshold], "score_threshold": threshold, "map50": scores["map50"]}}
     extra = {"score_threshold": threshold, "val_curve": {str(t): v for t, v in scores["at"].items()}}
     return _finish(out, "detector", model, data, config, fit, metrics, n_train, n_val, extra)
 
 
-SCORE_THRESHOLDS: tuple[float, ...] = tuple(round(0.05 * k, 2) for k in range(1, 19))
+SCORE_THRESHOLDS: tuple[float, ...] = tuple(round(0.025 * k, 3) for k in range(2, 38))  # 0.05 ... 0.925
 
 
 @torch.no_grad()
@@ -473,6 +479,18 @@ def best_f1_threshold(scores: dict[str, Any]) -> float:
     return max(SCORE_THRESHOLDS, key=lambda t: (f1(scores["at"][t]), t))
 
 
+def operating_threshold(scores: dict[str, Any], precision: float | None) -> float:
+    """The default score threshold: of best F1, or, given ``precision``, the one of highest recall among
+    those whose validation precision reaches it (best F1 when none finds anything at that precision)."""
+    if precision is None:
+        return best_f1_threshold(scores)
+    reaching = [t for t in SCORE_THRESHOLDS
+                if scores["at"][t]["precision"] >= precision and scores["at"][t]["recall"] > 0]
+    if not reaching:
+        return best_f1_threshold(scores)
+    return max(reaching, key=lambda t: (scores["at"][t]["recall"], t))
+
+
 @torch.no_grad()
 def detector_metrics(model: nn.Module, a: dict[str, NDArray[Any]], score_threshold: float = 0.3) -> dict[str, float]:
     """Precision / recall at IoU 0.5 (VOC matching, ``ogamus.perception.metrics``) on a detector array set."""
@@ -509,6 +527,8 @@ TRAINERS: dict[str, Callable[[Path, Path, TrainConfig], dict[str, Any]]] = {
 def train(kind: str, data: Path, out: Path, config: TrainConfig) -> dict[str, Any]:
     if kind not in TRAINERS:
         raise ConfigError(f"model kind must be one of {sorted(TRAINERS)}, got {kind!r}")
+    if config.epochs == 0 and kind != "detector":
+        raise ConfigError(f"0 epochs only re-selects a detector's score threshold; a {kind} model needs epochs >= 1")
     for split in ("train", "val"):
         if not (data / split).is_dir():
             raise DatasetError(f"{data} needs a {split}/ dataset (ogamus dataset extract ... --out {data / split})")

@@ -19,6 +19,7 @@ from ogamus.learning.training import (
     _zoom_boxes,
     best_f1_threshold,
     detector_targets,
+    operating_threshold,
 )
 from ogamus.perception.detectors import DETECTORS
 from ogamus.perception.metrics import RankedHits, average_precision, match_detections, match_flags
@@ -69,6 +70,11 @@ def test_best_f1_threshold_prefers_the_balanced_point() -> None:
 
     scores = {"at": {t: at.get(t, {"precision": 1.0, "recall": 0.0}) for t in training.SCORE_THRESHOLDS}}
     assert best_f1_threshold(scores) == 0.2
+    assert operating_threshold(scores, None) == 0.2
+    assert operating_threshold(scores, 0.6) == 0.2  # 0.15 and 0.2 reach precision 0.6 with equal recall: the higher
+    assert operating_threshold(scores, 0.15) == 0.1  # everything reaches 0.15: the most recall
+    assert operating_threshold(scores, 0.9) == 0.3
+    assert operating_threshold(scores, 0.99) == 0.2  # only thresholds that find nothing reach it: best F1
 
 
 def test_zoom_windows_scale_boxes_and_drop_the_mostly_cut_ones() -> None:

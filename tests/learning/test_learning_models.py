@@ -141,3 +141,36 @@ def test_fine_tuning_starts_from_the_given_checkpoint(kind: str, weights: dict[s
 def test_fine_tuning_from_another_kind_fails_clearly(weights: dict[str, Path], dataset: Path, tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="'open' checkpoint, expected 'on'"):
         train("on", dataset, tmp_path / "x.pt", TrainConfig(epochs=1, progress=False, init=str(weights["open"])))
+
+
+def test_zero_epochs_reselect_a_detectors_threshold_and_keep_its_weights(weights: dict[str, Path], dataset: Path,
+                                                                          tmp_path: Path) -> None:
+    start, _ = load_checkpoint(weights["detector"], "detector")
+    meta = train("detector", dataset, tmp_path / "op.pt",
+                 TrainConfig(epochs=0, progress=False, init=str(weights["detector"]), operating_precision=0.01))
+    kept, _ = load_checkpoint(tmp_path / "op.pt", "detector")
+    assert all(torch.equal(v, kept.state_dict()[k]) for k, v in start.state_dict().items())
+    curve = {float(t): v for t, v in meta["val_curve"].items()}
+    reaching = [t for t, v in curve.items() if v["precision"] >= 0.01 and v["recall"] > 0]
+    if reaching:  # the tiny model may find nothing; then the rule falls back to best F1
+        assert curve[meta["score_threshold"]]["recall"] == max(curve[t]["recall"] for t in reaching)
+    assert meta["fit"]["epochs_run"] == 0 and meta["train_config"]["operating_precision"] == 0.01
+    with pytest.raises(ConfigError, match="0 only with init"):
+        TrainConfig(epochs=0)
+    with pytest.raises(ConfigError, match="only re-selects a detector"):
+        train("open", dataset, tmp_path / "x.pt", TrainConfig(epochs=0, progress=False, init=str(weights["open"])))
+    with pytest.raises(ConfigError, match="operating_precision"):
+        TrainConfig(operating_precision=1.5)
+
+
+def test_learned_plugins_set_torch_threads_and_refuse_fewer_than_one(weights: dict[str, Path]) -> None:
+    before = torch.get_num_threads()
+    try:
+        DETECTORS.create("learned", weights=str(weights["detector"]), threads=2)
+        assert torch.get_num_threads() == 2
+        PREDICTORS.create("learned", open_weights=str(weights["open"]), on_weights=str(weights["on"]))
+        assert torch.get_num_threads() == 1  # the default: one thread per process
+        with pytest.raises(ConfigError, match="threads must be >= 1"):
+            DETECTORS.create("learned", weights=str(weights["detector"]), threads=0)
+    finally:
+        torch.set_num_threads(before)
