@@ -7,8 +7,11 @@ use the same registries, so a name means the same thing in both.
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import importlib
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from pathlib import Path
 from typing import Any, Generic, TypeVar
 
 from ogamus.core.errors import OgamusError, PluginError, RegistryError
@@ -22,6 +25,7 @@ class Registry(Generic[T]):
     def __init__(self, kind: str, check: Callable[[object], bool] | None = None) -> None:
         self.kind = kind
         self._factories: dict[str, Callable[..., T]] = {}
+        self._data_files: dict[str, Callable[..., Sequence[Path]]] = {}
         self._check = check
 
     def register(self, name: str) -> Callable[[Callable[..., T]], Callable[..., T]]:
@@ -33,12 +37,32 @@ class Registry(Generic[T]):
 
         return add
 
-    def add(self, name: str, factory: Callable[..., T]) -> None:
+    def add(self, name: str, factory: Callable[..., T],
+            data_files: Callable[..., Sequence[Path]] | None = None) -> None:
+        """``data_files(**config)``: the files (weights) an instance built with ``config`` reads, so that
+        results can say which data made them (``data_digest``)."""
         if not name or ":" in name:
             raise RegistryError(f"{self.kind} name must be non-empty and contain no ':', got {name!r}")
         if name in self._factories:
             raise RegistryError(f"{self.kind} {name!r} is already registered ({self._factories[name]!r})")
         self._factories[name] = factory
+        if data_files is not None:
+            self._data_files[name] = data_files
+
+    def data_digest(self, spec: str, config: Mapping[str, Any]) -> str | None:
+        """SHA-256 over the data files ``spec`` built with ``config`` reads; None when it declares none.
+        A missing file digests as its path, so creating the plug-in later still reports it clearly."""
+        files = self._data_files.get(spec)
+        if files is None:
+            return None
+        digest = hashlib.sha256()
+        for path in files(**config):
+            if path.is_file():
+                stat = path.stat()
+                digest.update(_file_digest(path.resolve(), stat.st_mtime_ns, stat.st_size).encode())
+            else:
+                digest.update(f"missing {path}".encode())
+        return digest.hexdigest()[:16]
 
     def names(self) -> list[str]:
         return sorted(self._factories)
@@ -78,6 +102,11 @@ class Registry(Generic[T]):
                 f"{self.kind} protocol"
             )
         return instance
+
+
+@functools.lru_cache(maxsize=64)
+def _file_digest(path: Path, mtime_ns: int, size: int) -> str:  # keyed on mtime and size: a rewritten file re-hashes
+    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def resolve_reference(spec: str, kind: str = "plug-in") -> Callable[..., Any]:

@@ -122,6 +122,18 @@ class RowConfig:
                        explorer_args=dict(self.explorer_args), epsilon=self.epsilon)
         return out
 
+    def data_digests(self) -> dict[str, str]:
+        """Digests of the files (weights) the row's plug-ins read: retrained weights make new results."""
+        from ogamus.belief.predictors import PREDICTORS
+        from ogamus.eval.baselines import agent_kind
+        from ogamus.perception.detectors import DETECTORS
+
+        if not agent_kind(self.agent).perceives:
+            return {}
+        found = {"detector": DETECTORS.data_digest(self.detector, self.detector_args),
+                 "predictor": PREDICTORS.data_digest(self.predictor, self.predictor_args)}
+        return {k: v for k, v in found.items() if v is not None}
+
     def to_dict(self) -> dict[str, Any]:
         return {"name": self.name, "label": self.label, **self.behaviour(), "optional": self.optional,
                 "tasks": None if self.tasks is None else list(self.tasks)}
@@ -189,7 +201,8 @@ class Job:
     @property
     def fingerprint(self) -> str:
         """Digest of everything that determines the episode: a stored result is reused only when it matches."""
-        text = json.dumps({"row": self.row.behaviour(), "spec": self.spec.to_dict()}, sort_keys=True)
+        text = json.dumps({"row": self.row.behaviour(), "data": self.row.data_digests(), "spec": self.spec.to_dict()},
+                          sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 

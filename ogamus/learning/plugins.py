@@ -42,5 +42,14 @@ def learned_detector(weights: str | None = None, score_threshold: float | None =
     return make_detector(weights or default_weights("detector"), score_threshold, max_detections, threads)
 
 
-PREDICTORS.add(LEARNED, learned_predictor)  # this module runs once per process; a duplicate name raises
-DETECTORS.add(LEARNED, learned_detector)
+def predictor_weights(open_weights: str | None = None, on_weights: str | None = None, **_: Any) -> list[Path]:
+    return [Path(open_weights or default_weights("open")), Path(on_weights or default_weights("on"))]
+
+
+def detector_weights(weights: str | None = None, **_: Any) -> list[Path]:
+    return [Path(weights or default_weights("detector"))]
+
+
+# this module runs once per process; a duplicate name raises
+PREDICTORS.add(LEARNED, learned_predictor, data_files=predictor_weights)
+DETECTORS.add(LEARNED, learned_detector, data_files=detector_weights)

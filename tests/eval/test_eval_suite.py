@@ -125,3 +125,27 @@ def test_fingerprint_follows_behaviour_not_labels(tmp_path: Path) -> None:
     assert differs and all(k.startswith("noisy-gt/") for k in differs)
     shorter = load_suite(write_suite(tmp_path), max_steps=3).jobs()
     assert all(a.fingerprint != b.fingerprint for a, b in zip(base, shorter, strict=True))
+
+
+def test_fingerprint_follows_the_weights_a_row_reads(tmp_path: Path) -> None:
+    import shutil
+
+    import torch
+
+    from ogamus.learning.plugins import default_weights  # registers 'learned' with the files it reads
+
+    weights = tmp_path / "det.pt"
+    shutil.copy(default_weights("detector"), weights)
+    shutil.copy(Path(default_weights("detector")).with_suffix(".json"), weights.with_suffix(".json"))
+    data = suite_data()
+    data["rows"][1].update(detector="learned", detector_args={"weights": str(weights)})
+    path = write_suite(tmp_path, "w.json", rows=data["rows"])
+    first = {j.key: j.fingerprint for j in load_suite(path).jobs()}
+    blob = torch.load(weights, weights_only=True)
+    first_key = next(iter(blob["state_dict"]))
+    blob["state_dict"][first_key] = blob["state_dict"][first_key] + 1.0  # "retrained": same meta, other weights
+    torch.save(blob, weights)
+    retrained = {j.key: j.fingerprint for j in load_suite(path).jobs()}
+    differs = [k for k in first if first[k] != retrained[k]]
+    assert differs and all(k.startswith(f"{data['rows'][1]['name']}/") for k in differs)
+    assert DETECTORS.data_digest("gt", {}) is None  # reads no files: nothing to follow
