@@ -15,14 +15,14 @@ import time
 from collections import Counter, deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 
 from ogamus.belief.anchoring import AnchoringConfig
 from ogamus.belief.state import StateConfig
 from ogamus.core.classes import OPENABLE, PICKUPABLE, RECEPTACLE
-from ogamus.core.errors import ConfigError, OgamusError, PluginError
+from ogamus.core.errors import ConfigError, PluginError, guarded
 from ogamus.core.types import (
     Action,
     ActionKind,
@@ -52,8 +52,6 @@ from ogamus.planning import (
     load_domain,
     plan_still_valid,
 )
-
-_T = TypeVar("_T")
 
 # predicates that change with every move of the agent: they do not make a new plan necessary
 VOLATILE_PREDICATES: frozenset[str] = frozenset({"close_to", "viewing"})
@@ -468,7 +466,7 @@ class _Episode:
             return False
         problem = build_problem(self.domain, objects, state, self.goal)
         before = self.cache.misses
-        result = _guarded("planner", self.config.planner, belief.step,
+        result = guarded("planner", self.config.planner, belief.step,
                           lambda: self.cache.solve(self.agent.planner, problem, self.config.planner_timeout))
         if not isinstance(result, PlanResult):
             raise PluginError(f"planner {self.config.planner!r} returned {type(result).__name__} at step "
@@ -498,7 +496,7 @@ class _Episode:
             return drop
         if self.plan:
             return self._compile(self.plan[0], belief)
-        goal = _guarded("explorer", self.config.explorer, observation.step,
+        goal = guarded("explorer", self.config.explorer, observation.step,
                         lambda: self.explorer.next_goal(self.grid, belief, observation.pose, self.rng))
         if goal is None or goal.label.startswith("random"):
             # the map holds no frontier: small goal objects may still sit unseen on or in furniture
@@ -702,16 +700,6 @@ def _outside(x: float, y: float, bounds: tuple[Vec3, Vec3]) -> float:
     """Horizontal distance from (x, y) to a box's footprint (0 inside)."""
     (x0, y0, _), (x1, y1, _) = bounds
     return math.hypot(max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1))
-
-
-def _guarded(kind: str, name: str, step: int, call: Callable[[], _T]) -> _T:
-    """``call()``, with a plug-in's own exception turned into a ``PluginError`` naming it and the step."""
-    try:
-        return call()
-    except OgamusError:
-        raise
-    except Exception as exc:
-        raise PluginError(f"{kind} {name!r} raised at step {step}: {type(exc).__name__}: {exc}") from exc
 
 
 def _negated_only_unary(goal: Goal) -> frozenset[str]:

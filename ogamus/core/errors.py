@@ -6,6 +6,11 @@ failure of ours; the subclasses say which room it came from.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TypeVar
+
+_T = TypeVar("_T")
+
 
 class OgamusError(Exception):
     """Base of every error raised on purpose by ogamus, recorder and replay."""
@@ -24,6 +29,17 @@ class RegistryError(OgamusError, KeyError):
 
 class PluginError(OgamusError):
     """A user's plug-in does not follow its protocol, or raised while running."""
+
+
+def guarded(kind: str, name: str, step: int, call: Callable[[], _T]) -> _T:
+    """``call()``, with a plug-in's own exception turned into a ``PluginError`` naming it and the step
+    (ours pass through: they already say what is wrong)."""
+    try:
+        return call()
+    except OgamusError:
+        raise
+    except Exception as exc:
+        raise PluginError(f"{kind} {name!r} raised at step {step}: {type(exc).__name__}: {exc}") from exc
 
 
 class SceneError(OgamusError, ValueError):

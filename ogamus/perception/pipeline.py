@@ -27,7 +27,7 @@ from typing import Any
 from ogamus.belief.anchoring import AnchoringConfig, anchor, follow_manipulation
 from ogamus.belief.predictors import PREDICTORS, PredicatePredictor
 from ogamus.belief.state import StateConfig, resolve_action_effect, update_state
-from ogamus.core.errors import ConfigError, OgamusError, PluginError
+from ogamus.core.errors import ConfigError, PluginError, guarded
 from ogamus.core.types import Atom, Belief, Detection, ObjectBelief, Observation, Vec3
 from ogamus.perception.boxes import box_inside_image
 from ogamus.perception.detectors import DETECTORS, Detector, filter_detections
@@ -163,13 +163,7 @@ class PerceptionPipeline:
         return Perception(detections, new_belief, tuple(p.position if p else None for p in places))
 
     def _detect(self, observation: Observation) -> tuple[Detection, ...]:
-        try:
-            found = self.detector.detect(observation)
-        except OgamusError:
-            raise
-        except Exception as exc:
-            raise PluginError(f"detector {self.config.detector!r} raised at step {observation.step}: "
-                              f"{type(exc).__name__}: {exc}") from exc
+        found = guarded("detector", self.config.detector, observation.step, lambda: self.detector.detect(observation))
         width, height = observation.intrinsics.width, observation.intrinsics.height
         for d in found:
             if not isinstance(d, Detection):
@@ -184,13 +178,8 @@ class PerceptionPipeline:
         return tuple(filter_detections(found, self.config.min_score, self.config.nms_iou))
 
     def _predict(self, observation: Observation, belief: Belief, objects: Sequence[ObjectBelief]) -> dict[Atom, float]:
-        try:
-            predictions = self.predictor.predict(observation, belief, objects)
-        except OgamusError:
-            raise
-        except Exception as exc:
-            raise PluginError(f"predictor {self.config.predictor!r} raised at step {observation.step}: "
-                              f"{type(exc).__name__}: {exc}") from exc
+        predictions = guarded("predictor", self.config.predictor, observation.step,
+                              lambda: self.predictor.predict(observation, belief, objects))
         ids = {o.id for o in objects}
         for atom, p in predictions.items():
             if not isinstance(atom, Atom):
