@@ -352,7 +352,8 @@ def _learning_rate(config: TrainConfig, step: int, total: int, warmup: int) -> f
 
 def train_detector(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]:
     """Trains with flips, zoom windows and colour jitter, a warm-up + cosine learning rate, and keeps
-    the epoch of best validation mAP@0.5; the default score threshold is the one of best validation F1."""
+    the epoch of best validation mAP@0.5; the default score threshold is chosen on validation by
+    ``operating_threshold`` (best F1, or best recall at ``config.operating_precision``)."""
     from tqdm import tqdm
 
     generator = _seed_everything(config)
@@ -364,6 +365,7 @@ def train_detector(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]
     val_batches = [_detector_batch(val, np.arange(i, min(i + config.batch_size, n_val)),
                                    no_flip[i:i + config.batch_size]) for i in range(0, n_val, config.batch_size)]
     best_map, best_state, best_epoch, stale = -1.0, None, -1, 0
+    best_scores: dict[str, Any] | None = None
     history: list[dict[str, float]] = []
     started = time.perf_counter()
     steps = math.ceil(n_train / config.batch_size)
@@ -399,11 +401,11 @@ def train_detector(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]
             bar.write(f"epoch {epoch}: train loss {total / n_train:.3f}, val loss {val_loss:.3f}, "
                       f"val mAP@0.5 {scores['map50']:.3f}", file=sys.stderr)
             if scores["map50"] > best_map + 1e-6:
-                best_map, best_epoch, stale = scores["map50"], epoch, 0
+                best_map, best_epoch, best_scores, stale = scores["map50"], epoch, scores, 0
                 best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
                 if config.save_every_best:
                     _save_detector(out, model, data, config, history, best_epoch, best_map, started, val,
-                                   n_train, n_val)
+                                   n_train, n_val, scores)
             else:
                 stale += 1
                 if stale >= config.patience:
@@ -411,13 +413,16 @@ def train_detector(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]
     if best_state is not None:
         model.load_state_dict(best_state)
     model.eval()
-    return _save_detector(out, model, data, config, history, best_epoch, best_map, started, val, n_train, n_val)
+    return _save_detector(out, model, data, config, history, best_epoch, best_map, started, val, n_train, n_val,
+                          best_scores)
 
 
 def _save_detector(out: Path, model: nn.Module, data: Path, config: TrainConfig, history: list[dict[str, float]],
                    best_epoch: int, best_map: float, started: float, val: dict[str, NDArray[Any]], n_train: int,
-                   n_val: int) -> dict[str, Any]:
-    scores = detector_scores(model, val)
+                   n_val: int, scores: dict[str, Any] | None = None) -> dict[str, Any]:
+    """``scores``: the model's ``detector_scores`` on ``val`` when the caller has them already."""
+    if scores is None:
+        scores = detector_scores(model, val)
     fit = {"best_epoch": best_epoch, "val_map50": best_map if history else scores["map50"],
            "epochs_run": len(history), "history": history, "train_seconds": round(time.perf_counter() - started, 2)}
     threshold = operating_threshold(scores, config.operating_precision)
@@ -489,20 +494,6 @@ def operating_threshold(scores: dict[str, Any], precision: float | None) -> floa
     if not reaching:
         return best_f1_threshold(scores)
     return max(reaching, key=lambda t: (scores["at"][t]["recall"], t))
-
-
-@torch.no_grad()
-def detector_metrics(model: nn.Module, a: dict[str, NDArray[Any]], score_threshold: float = 0.3) -> dict[str, float]:
-    """Precision / recall at IoU 0.5 (VOC matching, ``ogamus.perception.metrics``) on a detector array set."""
-    from ogamus.core.types import Detection
-    from ogamus.perception.metrics import DetectionCounts, match_detections
-
-    total = DetectionCounts()
-    for found, truth in _decoded_frames(model, a, score_threshold, 100):
-        detections = [Detection(cls, score, box) for cls, score, box in found]  # type: ignore[arg-type]
-        total = total + match_detections(detections, truth)
-    return {"precision": total.precision, "recall": total.recall, "ground_truth": total.ground_truth,
-            "detections": total.detections, "score_threshold": score_threshold}
 
 
 # --------------------------------------------------------------------------- shared
