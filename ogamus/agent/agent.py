@@ -21,6 +21,7 @@ import numpy as np
 
 from ogamus.belief.anchoring import AnchoringConfig
 from ogamus.belief.state import StateConfig
+from ogamus.belief.vocabulary import is_memory
 from ogamus.core.classes import OPENABLE, PICKUPABLE, RECEPTACLE
 from ogamus.core.errors import ConfigError, PluginError, guarded
 from ogamus.core.types import (
@@ -237,7 +238,7 @@ class _Episode:
         self.domain = domain
         self.goal = goal
         self.goal_types = goal.types()
-        self.negated_only = _negated_only_unary(goal)
+        self.asserted_only, self.negated_only = _unary_polarity(goal)
         self.spec = spec
         self.grid = OccupancyMap(self.config.map)
         self.navigator = Navigator()
@@ -254,6 +255,7 @@ class _Episode:
         self.last_signature: tuple[Any, ...] | None = None
         self.path_length = 0.0
         self.inspected: set[str] = set()
+        self.acted_on: set[str] = set()  # objects a manipulation was aimed at, whatever came of it
         self.failed_objects: Counter[str] = Counter()
         self.set_down_tried: set[str] = set()
         self.unseen_arrivals: Counter[str] = Counter()
@@ -372,30 +374,52 @@ class _Episode:
 
     def goal_reached(self, belief: Belief) -> bool:
         objects = {o.id: o.cls for o in self.confirmed(belief)}
-        return self.goal.holds(objects, belief.state | self._unproven(belief, objects))
+        return self.goal.holds(objects, self._goal_state(belief, objects))
+
+    def _goal_state(self, belief: Belief, objects: Mapping[str, str]) -> set[Atom]:
+        """The state the goal is judged and planned on: the belief's, without the asserted atoms that are
+        only seen from afar (``_unverified``), with the negated ones not yet proven (``_unproven``)."""
+        state = {a for a in belief.state if all(x in objects for x in a.args)}
+        return (state - self._unverified(belief, objects)) | self._unproven(belief, objects)
+
+    def _checked(self, belief: Belief, oid: str) -> bool:
+        """Whether perception's word on ``oid``'s state is final: the agent changed the state itself
+        (``manipulated``), or it stood close to the object, saw it (``inspected``) and tried to act on it.
+
+        The learned ``open`` classifier is wrong about one atom in ten, from afar and up close alike,
+        and a false detection (a side table taken for a laptop) is 'seen' open or closed too; each
+        such belief made the agent stop at once on a goal it had not reached. Trying the action is
+        cheap and settles it: it succeeds (the effect makes the atom what the goal wants) or fails
+        on an object already in that state (perception was right) or on no such object."""
+        if Atom("manipulated", (oid,)) in belief.state:
+            return True
+        return Atom("inspected", (oid,)) in belief.state and oid in self.acted_on
+
+    def _unverified(self, belief: Belief, objects: Mapping[str, str]) -> set[Atom]:
+        """Believed atoms the goal wants true (memory predicates it only asserts, like ``open``) about
+        objects not yet ``_checked``: left out, so the planner plans to make them true, and the plan's
+        approach and action check them."""
+        return {Atom(predicate, (oid,)) for predicate in self.asserted_only for oid, cls in objects.items()
+                if cls in self.goal_types and Atom(predicate, (oid,)) in belief.state
+                and not self._checked(belief, oid)}
 
     def _unproven(self, belief: Belief, objects: Mapping[str, str]) -> set[Atom]:
-        """Atoms the goal wants false, assumed true until perception or our own action says otherwise.
+        """Atoms the goal wants false (predicates it only negates), assumed true until proven false.
 
         Closed-world reasoning would take ``(not (open laptop_3))`` as proven for a laptop whose state
-        nobody ever saw (a false detection, say); the agent then stops at once. So for predicates the
-        goal only negates, an unknown atom counts against the goal: it is false only when a predictor
-        reported it false (p <= eps) about an object the agent has inspected (been close to and seen),
-        or when the agent's own successful action made it false. A drawer seen from across the room is
-        easily taken for closed; from up close, much less often.
+        nobody ever saw (a false detection, say); the agent then stops at once. So an atom not in the
+        belief counts against the goal unless a predictor reported it false (p <= eps) about a
+        ``_checked`` object, or the agent's own successful action made it false (``manipulated``).
         """
-        if not self.negated_only:
-            return set()
         known_false = {a for a, p in belief.probabilities if p <= self.config.epsilon}
         unproven = set()
         for predicate in self.negated_only:
             for oid, cls in objects.items():
                 atom = Atom(predicate, (oid,))
-                inspected = Atom("inspected", (oid,)) in belief.state
-                if cls not in self.goal_types or atom in belief.state or (atom in known_false and inspected):
+                if cls not in self.goal_types or atom in belief.state:
                     continue
-                if Atom("manipulated", (oid,)) in belief.state:
-                    continue  # we changed it ourselves: the state's action effects know
+                if Atom("manipulated", (oid,)) in belief.state or (atom in known_false and self._checked(belief, oid)):
+                    continue
                 unproven.add(atom)
         return unproven
 
@@ -404,6 +428,8 @@ class _Episode:
         self.pose = (observation.pose.x, observation.pose.y)
         self.camera_height = observation.pose.z
         just_put = observation.last_action is not None and observation.last_action.kind is ActionKind.PUT
+        if observation.last_action is not None and observation.last_action.object_id is not None:
+            self.acted_on.add(observation.last_action.object_id)
         if not just_put and self.put_to_check is not None:
             item, receptacle = self.put_to_check
             self.put_to_check = None
@@ -452,8 +478,7 @@ class _Episode:
     def _planning_view(self, belief: Belief) -> tuple[dict[str, str], set[Atom]]:
         """The goal-relevant objects and the state over them that the planner reasons with."""
         objects = {o.id: o.cls for o in self.relevant(belief)}
-        state = {a for a in belief.state if all(x in objects for x in a.args)} | self._unproven(belief, objects)
-        return objects, state
+        return objects, self._goal_state(belief, objects)
 
     def _replan(self, belief: Belief) -> bool:
         objects, state = self._planning_view(belief)
@@ -702,8 +727,9 @@ def _outside(x: float, y: float, bounds: tuple[Vec3, Vec3]) -> float:
     return math.hypot(max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1))
 
 
-def _negated_only_unary(goal: Goal) -> frozenset[str]:
-    """Unary predicates that occur in the goal only under a ``not``."""
+def _unary_polarity(goal: Goal) -> tuple[frozenset[str], frozenset[str]]:
+    """Unary predicates the goal only asserts that are memory predicates (kept from perception, like
+    ``open``), and unary predicates that occur in the goal only under a ``not``."""
     from ogamus.planning.goal import And, Exists, GoalAtom, Not, Or
 
     positive: set[str] = set()
@@ -722,7 +748,7 @@ def _negated_only_unary(goal: Goal) -> frozenset[str]:
             walk(formula.body, negated)
 
     walk(goal.formula, False)
-    return frozenset(negative - positive)
+    return frozenset(p for p in positive - negative if is_memory(p)), frozenset(negative - positive)
 
 
 def _base_name(name: str) -> str:

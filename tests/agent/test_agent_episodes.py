@@ -8,9 +8,14 @@ from __future__ import annotations
 
 import pytest
 
+from collections.abc import Sequence
+
 from ogamus.agent.agent import Agent, AgentConfig
 from ogamus.agent.testing import StepCollector
-from ogamus.core.types import ActionKind, EpisodeSpec, SceneSpec
+from ogamus.belief.predictors import PredicatePredictor
+from ogamus.core.classes import OPENABLE
+from ogamus.core.types import ActionKind, Atom, Belief, EpisodeSpec, ObjectBelief, Observation, SceneSpec
+from ogamus.perception.pipeline import PerceptionPipeline
 from ogamus.eval.runner import run_episode
 from ogamus.sim import HouseholdEnv, SimConfig
 
@@ -63,3 +68,33 @@ def test_budget_exhausted_is_a_failure(env: HouseholdEnv) -> None:
     result = run_episode(Agent(AgentConfig()), env, spec_for("on", max_steps=5))
     assert not result.success and result.reason == "budget" and result.steps == 5
     assert result.spl == 0.0 and result.dts > 0.0
+
+
+class SureOfOpen:
+    """Ground truth, except that every openable in view is reported ``open`` (or closed) with p 0.99."""
+
+    requires_ground_truth = True
+
+    def __init__(self, inner: PredicatePredictor, p_open: float) -> None:
+        self.inner, self.p_open = inner, p_open
+
+    def predict(self, observation: Observation, belief: Belief, objects: Sequence[ObjectBelief]) -> dict[Atom, float]:
+        out = self.inner.predict(observation, belief, objects)
+        out.update({Atom("open", (o.id,)): self.p_open for o in objects if o.seen_now and o.cls in OPENABLE})
+        return out
+
+
+@pytest.mark.parametrize(("task", "p_open", "action"), [("open", 0.99, ActionKind.OPEN),
+                                                        ("close", 0.01, ActionKind.CLOSE)])
+def test_perception_wrong_about_the_goal_state_does_not_stop_the_agent(
+    env: HouseholdEnv, task: str, p_open: float, action: ActionKind
+) -> None:
+    # a box "seen open" from the start, an open laptop "seen closed": the agent still goes and acts
+    agent = Agent(AgentConfig())
+    pipeline = agent.pipeline
+    agent.pipeline = PerceptionPipeline(pipeline.detector, SureOfOpen(pipeline.predictor, p_open), pipeline.config)
+    steps = StepCollector()
+    result = run_episode(agent, env, spec_for(task), [steps])
+    assert result.success, f"{task}: {result.reason} after {result.steps} steps"
+    assert any(r.action is not None and r.action.kind is action and r.result is not None and r.result.success
+               for r in steps.records)

@@ -1,4 +1,4 @@
-"""The agent's own goal check for goals that only negate a predicate (the close task)."""
+"""The agent's own goal check: goals that only negate a predicate (close), and ones that only assert it (open)."""
 
 from __future__ import annotations
 
@@ -9,9 +9,12 @@ from ogamus.planning import Goal, load_domain
 GOAL = "(exists (?o - drawer) (not (open ?o)))"
 
 
-def episode() -> _Episode:
-    spec = EpisodeSpec("close-check", "close", SceneSpec("bedroom", 1), GOAL, "open_close", (0.0, 0.0, 0.0), 0.0)
-    return _Episode(Agent(AgentConfig()), load_domain("open_close"), Goal.parse(GOAL), spec)
+OPEN_GOAL = "(exists (?o - drawer) (open ?o))"
+
+
+def episode(goal: str = GOAL) -> _Episode:
+    spec = EpisodeSpec("goal-check", "close", SceneSpec("bedroom", 1), goal, "open_close", (0.0, 0.0, 0.0), 0.0)
+    return _Episode(Agent(AgentConfig()), load_domain("open_close"), Goal.parse(goal), spec)
 
 
 def belief(p_open: float, *extra: Atom) -> Belief:
@@ -20,9 +23,34 @@ def belief(p_open: float, *extra: Atom) -> Belief:
     return Belief(step=3, objects=(drawer,), probabilities=((Atom("open", ("drawer_0",)), p_open),), state=state)
 
 
-def test_a_closed_report_counts_only_for_an_inspected_object() -> None:
+INSPECTED = Atom("inspected", ("drawer_0",))
+
+
+def test_a_closed_report_counts_once_the_agent_stood_by_the_object_and_tried_it() -> None:
     check = episode()
     assert not check.goal_reached(belief(0.01))  # reported closed from afar: not trusted yet
-    assert check.goal_reached(belief(0.01, Atom("inspected", ("drawer_0",))))
-    assert not check.goal_reached(belief(0.5, Atom("inspected", ("drawer_0",))))  # uncertain: not proven
+    assert not check.goal_reached(belief(0.01, INSPECTED))  # up close, but perception alone is wrong too often
+    check.acted_on.add("drawer_0")  # a Close was tried on it (it failed: nothing to close)
+    assert check.goal_reached(belief(0.01, INSPECTED))
+    assert not check.goal_reached(belief(0.5, INSPECTED))  # uncertain: not proven
     assert check.goal_reached(belief(0.5, Atom("manipulated", ("drawer_0",))))  # closed it ourselves
+
+
+def test_an_open_belief_counts_once_checked_or_made_true_by_the_agent() -> None:
+    check = episode(OPEN_GOAL)
+    opened = Atom("open", ("drawer_0",))
+    assert not check.goal_reached(belief(0.95, opened))  # predicted open from afar: go and try
+    assert not check.goal_reached(belief(0.95, opened, INSPECTED))
+    assert check.goal_reached(belief(0.5, opened, Atom("manipulated", ("drawer_0",))))  # opened it ourselves
+    check.acted_on.add("drawer_0")  # an Open failed on it: perception's "already open" stands
+    assert check.goal_reached(belief(0.95, opened, INSPECTED))
+    assert not check.goal_reached(belief(0.01, INSPECTED))  # seen closed up close
+
+
+def test_an_unchecked_open_belief_leaves_the_planner_something_to_do() -> None:
+    check = episode(OPEN_GOAL)
+    _, state = check._planning_view(belief(0.95, Atom("open", ("drawer_0",))))
+    assert Atom("open", ("drawer_0",)) not in state  # so the plan goes to the drawer and opens it
+    check.acted_on.add("drawer_0")
+    _, state = check._planning_view(belief(0.95, Atom("open", ("drawer_0",)), INSPECTED))
+    assert Atom("open", ("drawer_0",)) in state
