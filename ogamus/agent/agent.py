@@ -238,7 +238,7 @@ class _Episode:
         self.domain = domain
         self.goal = goal
         self.goal_types = goal.types()
-        self.asserted_only, self.negated_only = _unary_polarity(goal)
+        self.asserted_only, self.negated_only = _goal_polarity(goal)
         self.spec = spec
         self.grid = OccupancyMap(self.config.map)
         self.navigator = Navigator()
@@ -387,21 +387,23 @@ class _Episode:
         (``manipulated``), or it stood close to the object, saw it (``inspected``) and tried to act on it.
 
         The learned ``open`` classifier is wrong about one atom in ten, from afar and up close alike,
-        and a false detection (a side table taken for a laptop) is 'seen' open or closed too; each
+        a false detection (a side table taken for a laptop) is 'seen' open or closed too, and the
+        learned ``on`` relation on learned boxes sees an apple on a plate that stands behind it; each
         such belief made the agent stop at once on a goal it had not reached. Trying the action is
-        cheap and settles it: it succeeds (the effect makes the atom what the goal wants) or fails
-        on an object already in that state (perception was right) or on no such object."""
+        cheap and settles it: it succeeds (its effect makes the atom what the goal wants: opened,
+        closed, put there) or fails on an object already in that state (perception was right) or on
+        no such object."""
         if Atom("manipulated", (oid,)) in belief.state:
             return True
         return Atom("inspected", (oid,)) in belief.state and oid in self.acted_on
 
     def _unverified(self, belief: Belief, objects: Mapping[str, str]) -> set[Atom]:
-        """Believed atoms the goal wants true (memory predicates it only asserts, like ``open``) about
-        objects not yet ``_checked``: left out, so the planner plans to make them true, and the plan's
-        approach and action check them."""
-        return {Atom(predicate, (oid,)) for predicate in self.asserted_only for oid, cls in objects.items()
-                if cls in self.goal_types and Atom(predicate, (oid,)) in belief.state
-                and not self._checked(belief, oid)}
+        """Believed atoms the goal wants true (memory predicates it only asserts: ``open o``, ``on o r``)
+        whose first object is not yet ``_checked``: left out, so the planner plans to make them true (open
+        it; pick it up and put it there), and the plan's approach and action check them."""
+        return {a for a in belief.state if a.predicate in self.asserted_only and a.args
+                and all(x in objects for x in a.args) and objects[a.args[0]] in self.goal_types
+                and not self._checked(belief, a.args[0])}
 
     def _unproven(self, belief: Belief, objects: Mapping[str, str]) -> set[Atom]:
         """Atoms the goal wants false (predicates it only negates), assumed true until proven false.
@@ -727,18 +729,20 @@ def _outside(x: float, y: float, bounds: tuple[Vec3, Vec3]) -> float:
     return math.hypot(max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1))
 
 
-def _unary_polarity(goal: Goal) -> tuple[frozenset[str], frozenset[str]]:
-    """Unary predicates the goal only asserts that are memory predicates (kept from perception, like
-    ``open``), and unary predicates that occur in the goal only under a ``not``."""
+def _goal_polarity(goal: Goal) -> tuple[frozenset[str], frozenset[str]]:
+    """Memory predicates (kept from perception: ``open``, ``on``) that the goal only asserts, and unary
+    predicates that occur in the goal only under a ``not``."""
     from ogamus.planning.goal import And, Exists, GoalAtom, Not, Or
 
     positive: set[str] = set()
     negative: set[str] = set()
+    unary: set[str] = set()
 
     def walk(formula: object, negated: bool) -> None:
         if isinstance(formula, GoalAtom):
+            (negative if negated else positive).add(formula.predicate)
             if len(formula.terms) == 1:
-                (negative if negated else positive).add(formula.predicate)
+                unary.add(formula.predicate)
         elif isinstance(formula, Not):
             walk(formula.operand, not negated)
         elif isinstance(formula, And | Or):
@@ -748,7 +752,7 @@ def _unary_polarity(goal: Goal) -> tuple[frozenset[str], frozenset[str]]:
             walk(formula.body, negated)
 
     walk(goal.formula, False)
-    return frozenset(p for p in positive - negative if is_memory(p)), frozenset(negative - positive)
+    return frozenset(p for p in positive - negative if is_memory(p)), frozenset((negative - positive) & unary)
 
 
 def _base_name(name: str) -> str:

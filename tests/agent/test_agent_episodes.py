@@ -6,17 +6,17 @@ when the task files are regenerated.
 
 from __future__ import annotations
 
-import pytest
-
 from collections.abc import Sequence
+
+import pytest
 
 from ogamus.agent.agent import Agent, AgentConfig
 from ogamus.agent.testing import StepCollector
 from ogamus.belief.predictors import PredicatePredictor
 from ogamus.core.classes import OPENABLE
 from ogamus.core.types import ActionKind, Atom, Belief, EpisodeSpec, ObjectBelief, Observation, SceneSpec
-from ogamus.perception.pipeline import PerceptionPipeline
 from ogamus.eval.runner import run_episode
+from ogamus.perception.pipeline import PerceptionPipeline
 from ogamus.sim import HouseholdEnv, SimConfig
 
 EPISODES = {

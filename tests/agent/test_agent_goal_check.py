@@ -54,3 +54,19 @@ def test_an_unchecked_open_belief_leaves_the_planner_something_to_do() -> None:
     check.acted_on.add("drawer_0")
     _, state = check._planning_view(belief(0.95, Atom("open", ("drawer_0",)), INSPECTED))
     assert Atom("open", ("drawer_0",)) in state
+
+
+def test_an_on_belief_counts_once_the_agent_has_moved_the_item() -> None:
+    goal = "(exists (?o1 - apple ?o2 - plate) (on ?o1 ?o2))"
+    spec = EpisodeSpec("on-check", "on", SceneSpec("kitchen", 1), goal, "on", (0.0, 0.0, 0.0), 0.0)
+    check = _Episode(Agent(AgentConfig()), load_domain("on"), Goal.parse(goal), spec)
+    apple = ObjectBelief("apple_0", "apple", (1.0, 0.0, 0.9), (0.1, 0.1, 0.1), 3, 1.0, 0, 3)
+    plate = ObjectBelief("plate_0", "plate", (1.0, 0.0, 0.85), (0.3, 0.3, 0.05), 3, 1.0, 0, 3)
+    on = Atom("on", ("apple_0", "plate_0"))
+    known = {Atom("discovered", ("apple_0",)), Atom("discovered", ("plate_0",)), Atom("inspected", ("apple_0",))}
+    seen_on = Belief(step=3, objects=(apple, plate), probabilities=((on, 0.97),), state=frozenset({on, *known}))
+    assert not check.goal_reached(seen_on)  # a predicted relation between two things it never touched
+    _, state = check._planning_view(seen_on)
+    assert on not in state  # the plan picks the apple up and puts it on the plate
+    check.acted_on.add("apple_0")  # picked up, then put down there: the Put's effect is the atom
+    assert check.goal_reached(seen_on)
