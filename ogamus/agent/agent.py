@@ -380,7 +380,7 @@ class _Episode:
         """The state the goal is judged and planned on: the belief's, without the asserted atoms that are
         only seen from afar (``_unverified``), with the negated ones not yet proven (``_unproven``)."""
         state = {a for a in belief.state if all(x in objects for x in a.args)}
-        return (state - self._unverified(belief, objects)) | self._unproven(belief, objects)
+        return (state - self._unverified(belief, state, objects)) | self._unproven(belief, objects)
 
     def _checked(self, belief: Belief, oid: str) -> bool:
         """Whether perception's word on ``oid``'s state is final: the agent changed the state itself
@@ -397,13 +397,13 @@ class _Episode:
             return True
         return Atom("inspected", (oid,)) in belief.state and oid in self.acted_on
 
-    def _unverified(self, belief: Belief, objects: Mapping[str, str]) -> set[Atom]:
-        """Believed atoms the goal wants true (memory predicates it only asserts: ``open o``, ``on o r``)
-        whose first object is not yet ``_checked``: left out, so the planner plans to make them true (open
-        it; pick it up and put it there), and the plan's approach and action check them."""
-        return {a for a in belief.state if a.predicate in self.asserted_only and a.args
-                and all(x in objects for x in a.args) and objects[a.args[0]] in self.goal_types
-                and not self._checked(belief, a.args[0])}
+    def _unverified(self, belief: Belief, state: set[Atom], objects: Mapping[str, str]) -> set[Atom]:
+        """The atoms of ``state`` (over ``objects`` only) the goal wants true (memory predicates it only
+        asserts: ``open o``, ``on o r``) whose first object is not yet ``_checked``: left out, so the
+        planner plans to make them true (open it; pick it up and put it there), and the plan's approach
+        and action check them."""
+        return {a for a in state if a.predicate in self.asserted_only and a.args
+                and objects[a.args[0]] in self.goal_types and not self._checked(belief, a.args[0])}
 
     def _unproven(self, belief: Belief, objects: Mapping[str, str]) -> set[Atom]:
         """Atoms the goal wants false (predicates it only negates), assumed true until proven false.
