@@ -29,6 +29,12 @@ def add_dataset_parser(sub: Any) -> None:
     ex.add_argument("--out", type=Path, required=True, help="new dataset folder, e.g. datasets/learn/train")
     ex.add_argument("--split", choices=SPLITS, default=None, help="refuse recordings of any other split")
     ex.add_argument("--every", type=int, default=1, help="use every k-th frame (default 1)")
+    ex.add_argument("--detector", default=None,
+                    help="also build open/relation samples from this detector's boxes that match a GT object "
+                         "(registered name or module:attr, e.g. learned)")
+    ex.add_argument("--detector-arg", action="append", metavar="KEY=VALUE", help="detector config")
+    ex.add_argument("--match-iou", type=float, default=0.5,
+                    help="IoU a detected box needs with an object of its class to take its labels (default 0.5)")
     ex.add_argument("--json", action="store_true", help="print the dataset card as JSON")
     ex.set_defaults(func=extract_command)
     co = commands.add_parser("collect", help="record episodes of a split with GT perception, for extraction")
@@ -83,9 +89,12 @@ def add_eval_perception_parser(sub: Any) -> None:
 
 
 def extract_command(args: argparse.Namespace) -> int:
+    from ogamus.core.registry import parse_config_args
     from ogamus.learning.datasets import extract
 
-    card = extract(args.recordings, args.out, split=args.split, every=args.every, progress=not args.json)
+    card = extract(args.recordings, args.out, split=args.split, every=args.every, progress=not args.json,
+                   detector=args.detector, detector_args=parse_config_args(args.detector_arg),
+                   match_iou=args.match_iou)
     if args.json:
         print(json.dumps(card.to_dict(), indent=1))
     else:

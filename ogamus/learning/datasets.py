@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import json
 from collections import Counter
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from ogamus.core.classes import CLASSES, CONTAINER, OPENABLE, RECEPTACLE
 from ogamus.core.errors import ConfigError
-from ogamus.core.types import Box, GroundTruth, Observation
+from ogamus.core.types import Box, Detection, GroundTruth, Observation
 from ogamus.learning.features import (
     CROP_CHANNELS,
     CROP_SIZE,
@@ -48,6 +48,7 @@ CARD_FORMAT = 1
 KINDS: tuple[str, ...] = ("detector", "open", "relation")
 RELATION_LABELS: tuple[str, ...] = ("none", "on", "inside")
 MIN_PIXELS = 20
+MATCH_IOU = 0.5
 CLASS_INDEX: dict[str, int] = {c: i for i, c in enumerate(CLASSES)}
 
 
@@ -80,19 +81,48 @@ class FrameSamples:
     relation_labels: list[int] = field(default_factory=list)
 
 
-def frame_samples(observation: Observation, min_pixels: int = MIN_PIXELS) -> FrameSamples:
-    """Every sample one frame gives: GT boxes (objects >= ``min_pixels``), openable crops, object pairs."""
+def frame_samples(observation: Observation, min_pixels: int = MIN_PIXELS,
+                  detections: Sequence[Detection] | None = None, match_iou: float = MATCH_IOU) -> FrameSamples:
+    """Every sample one frame gives: GT boxes (objects >= ``min_pixels``), openable crops, object pairs.
+
+    With ``detections`` the crops and pairs are also built a second time from the detected boxes that
+    match a visible object of their class (IoU >= ``match_iou``), labelled with that object's truth: the
+    agent's predictors read detector boxes, so they learn from them too."""
     gt = observation.ground_truth
     if gt is None:
         raise DatasetError(f"step {observation.step} has no ground truth; record with /ground_truth topics")
     out = FrameSamples()
     visible = [(o, box) for o, box in _visible(gt, min_pixels) if o.type in CLASS_INDEX]
+    for _, box in visible:
+        out.boxes.append(box)
+    out.labels.extend(CLASS_INDEX[o.type] for o, _ in visible)
+    _add_predicate_samples(out, observation, gt, visible)
+    if detections is not None:
+        _add_predicate_samples(out, observation, gt, match_to_objects(detections, visible, match_iou))
+    return out
+
+
+def match_to_objects(detections: Sequence[Detection], visible: Sequence[tuple[Any, Box]],
+                     match_iou: float = MATCH_IOU) -> list[tuple[Any, Box]]:
+    """``(object, detected box)`` for each detection overlapping a visible object of its class by >= ``match_iou``
+    (the best such object; several detections may match one object, as the agent may see them)."""
+    from ogamus.perception.boxes import box_iou
+
+    matched = []
+    for d in detections:
+        best = max(((box_iou(d.bbox, box), i) for i, (o, box) in enumerate(visible) if o.type == d.cls),
+                   default=(0.0, -1))
+        if best[0] >= match_iou and best[0] > 0:
+            matched.append((visible[best[1]][0], d.bbox))
+    return matched
+
+
+def _add_predicate_samples(out: FrameSamples, observation: Observation, gt: GroundTruth,
+                           visible: Sequence[tuple[Any, Box]]) -> None:
     true_open = {a.args[0] for a in gt.atoms if a.predicate == "open" and len(a.args) == 1}
     relations = {(a.args[0], a.args[1]): a.predicate for a in gt.atoms
                  if a.predicate in ("on", "inside") and len(a.args) == 2}
     for obj, box in visible:
-        out.boxes.append(box)
-        out.labels.append(CLASS_INDEX[obj.type])
         if obj.type in OPENABLE:
             out.crops.append(open_crop(observation.rgb, observation.depth, box))
             out.open_labels.append(1 if obj.id in true_open else 0)
@@ -113,7 +143,6 @@ def frame_samples(observation: Observation, min_pixels: int = MIN_PIXELS) -> Fra
             out.items.append(CLASS_INDEX[item.type])
             out.receptacles.append(CLASS_INDEX[rec.type])
             out.relation_labels.append(label)
-    return out
 
 
 def _visible(gt: GroundTruth, min_pixels: int) -> list[tuple[Any, Box]]:
@@ -135,11 +164,14 @@ class DatasetCard:
     input_spec: dict[str, Any]
     classes: tuple[str, ...] = CLASSES
     format: int = CARD_FORMAT
+    # the detector whose matched boxes gave extra open/relation samples: {name, args, data_digest, match_iou}
+    detector: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {"format": self.format, "split": self.split, "seed_range": list(self.seed_range),
                 "classes": list(self.classes), "input_spec": self.input_spec, "counts": self.counts,
-                "shards": {k: list(v) for k, v in self.shards.items()}, "sources": list(self.sources)}
+                "shards": {k: list(v) for k, v in self.shards.items()}, "sources": list(self.sources),
+                "detector": self.detector}
 
     @staticmethod
     def from_dict(d: dict[str, Any], where: str = "<card>") -> DatasetCard:
@@ -148,7 +180,8 @@ class DatasetCard:
         lo, hi = d["seed_range"]
         return DatasetCard(split=str(d["split"]), seed_range=(int(lo), int(hi)), sources=tuple(d["sources"]),
                            shards={k: tuple(v) for k, v in d["shards"].items()}, counts=dict(d["counts"]),
-                           input_spec=dict(d["input_spec"]), classes=tuple(d["classes"]), format=int(d["format"]))
+                           input_spec=dict(d["input_spec"]), classes=tuple(d["classes"]), format=int(d["format"]),
+                           detector=d.get("detector"))
 
 
 def input_spec() -> dict[str, Any]:
@@ -173,14 +206,30 @@ def recording_files(paths: Iterable[Path]) -> list[Path]:
 
 
 def extract(recordings: Sequence[Path], out: Path, *, split: str | None = None, every: int = 1,
-            progress: bool = True, min_pixels: int = MIN_PIXELS) -> DatasetCard:
-    """Build the dataset folder ``out`` from ``recordings`` (files or folders), all of one split."""
+            progress: bool = True, min_pixels: int = MIN_PIXELS, detector: str | None = None,
+            detector_args: Mapping[str, Any] | None = None, match_iou: float = MATCH_IOU) -> DatasetCard:
+    """Build the dataset folder ``out`` from ``recordings`` (files or folders), all of one split.
+
+    ``detector`` (a registered name or ``module:attr``, built with ``detector_args``): also make open and
+    relation samples from its boxes (``frame_samples``), so the predictors learn the boxes the agent sees."""
     from tqdm import tqdm
 
     from recorder import EpisodeReader
 
     if every < 1:
         raise DatasetError(f"every must be >= 1, got {every}")
+    if not 0.0 < match_iou <= 1.0:
+        raise DatasetError(f"match_iou must be in (0, 1], got {match_iou}")
+    detector_card: dict[str, Any] | None = None
+    box_source: Any = None
+    if detector is not None:
+        import ogamus.learning.plugins  # noqa: F401  (registers 'learned')
+        from ogamus.perception.detectors import DETECTORS
+
+        config = dict(detector_args or {})
+        box_source = DETECTORS.create(detector, **config)
+        detector_card = {"name": detector, "args": config, "data_digest": DETECTORS.data_digest(detector, config),
+                         "match_iou": match_iou}
     if split is not None and split not in SPLIT_SEEDS:
         raise DatasetError(f"split must be one of {sorted(SPLIT_SEEDS)}, got {split!r}")
     files = recording_files(recordings)
@@ -214,7 +263,8 @@ def extract(recordings: Sequence[Path], out: Path, *, split: str | None = None, 
                     continue
                 if record.observation.ground_truth is None:
                     raise DatasetError(f"{path}: step {record.step} has no /ground_truth; cannot label it")
-                acc.add(record.observation, frame_samples(record.observation, min_pixels))
+                detected = None if box_source is None else box_source.detect(record.observation)
+                acc.add(record.observation, frame_samples(record.observation, min_pixels, detected, match_iou))
                 frames += 1
             for kind, name in acc.save(out, n).items():
                 shards[kind].append(name)
@@ -229,7 +279,7 @@ def extract(recordings: Sequence[Path], out: Path, *, split: str | None = None, 
         shards={k: tuple(v) for k, v in shards.items()},
         counts={"frames": frames_total, **{k: dict(sorted(c.items())) for k, c in counts.items()},
                 "samples": {k: sum(c.values()) for k, c in counts.items()}},
-        input_spec=input_spec(),
+        input_spec=input_spec(), detector=detector_card,
     )
     (out / CARD_NAME).write_text(json.dumps(card.to_dict(), indent=1) + "\n")
     return card

@@ -9,15 +9,18 @@ import numpy as np
 import pytest
 
 from ogamus.core.classes import CLASSES, OPENABLE, PICKUPABLE, RECEPTACLE
+from ogamus.core.types import Detection
 from ogamus.learning.datasets import (
     SPLIT_SEEDS,
     DatasetError,
     extract,
     frame_samples,
     load_arrays,
+    match_to_objects,
     read_card,
     split_of_seed,
 )
+from ogamus.learning.features import relation_features
 from ogamus.perception.detectors import ground_truth_boxes
 from ogamus.perception.testing import contract_observations, three_object_room
 
@@ -49,6 +52,49 @@ def test_frame_samples_count_boxes_crops_and_pairs() -> None:
     visible_on = [(a, r) for a in items for r in receptacles if (a.object.id, r.object.id) in on_pairs]
     assert samples.relation_labels.count(1) == len(visible_on) == 1  # the apple on the table
     assert samples.relation_labels.count(0) == pairs - 1  # apple/fridge is a negative
+
+
+def test_matched_detections_add_samples_with_their_objects_labels() -> None:
+    obs = contract_observations()[0]  # table with an apple on it, and a fridge
+    assert obs.ground_truth is not None
+    truth = {b.object.type: b for b in ground_truth_boxes(obs.ground_truth, 20)}
+    apple, table = truth["apple"].bbox, truth["diningtable"].bbox
+    base = frame_samples(obs)
+    shifted_apple = (apple[0] + 1, apple[1], apple[2] + 1, apple[3])  # IoU well above 0.5
+    detections = [
+        Detection("apple", 0.9, shifted_apple),
+        Detection("diningtable", 0.8, table),
+        Detection("tomato", 0.7, apple),  # right place, wrong class: matches nothing
+        Detection("apple", 0.6, (0, 0, 3, 3)),  # nowhere near an apple
+    ]
+    samples = frame_samples(obs, detections=detections)
+    assert samples.boxes == base.boxes and samples.labels == base.labels  # detector targets stay the truth
+    extra_pairs = len(samples.features) - len(base.features)
+    assert extra_pairs == 1  # the matched apple with the matched table; the fridge was not detected
+    assert samples.relation_labels[-1] == 1  # labelled by the objects it matched: the apple is on the table
+    expected = relation_features(obs.depth, shifted_apple, table, obs.intrinsics, obs.pose)
+    assert np.array_equal(samples.features[-1], expected)  # built from the detected boxes
+    assert len(samples.crops) == len(base.crops)  # no openable was detected
+    assert match_to_objects(detections, [(b.object, b.bbox) for b in truth.values()], 0.99) == [
+        (truth["diningtable"].object, table)]
+    fridge = Detection("fridge", 0.9, truth["fridge"].bbox)
+    with_fridge = frame_samples(obs, detections=[fridge])
+    assert len(with_fridge.crops) == len(base.crops) + 1
+    assert with_fridge.open_labels[-1] == base.open_labels[-1]
+
+
+def test_extraction_with_a_detector_records_it(recordings: dict[str, Path], dataset: Path, tmp_path: Path) -> None:
+    card = extract([recordings["train"]], tmp_path / "d", split="train", progress=False, detector="gt")
+    assert card.detector is not None and card.detector["name"] == "gt" and card.detector["match_iou"] == 0.5
+    plain = read_card(dataset / "train")
+    assert plain.detector is None
+    # gt boxes match their objects exactly: every open and relation sample appears twice
+    assert card.counts["samples"]["open"] == 2 * plain.counts["samples"]["open"]
+    assert card.counts["samples"]["relation"] == 2 * plain.counts["samples"]["relation"]
+    assert card.counts["samples"]["detector"] == plain.counts["samples"]["detector"]
+    assert read_card(tmp_path / "d").detector == card.detector
+    with pytest.raises(DatasetError, match="match_iou"):
+        extract([recordings["train"]], tmp_path / "e", progress=False, detector="gt", match_iou=0.0)
 
 
 def test_extraction_card_matches_the_shards(dataset: Path) -> None:
