@@ -37,6 +37,11 @@ def add_dataset_parser(sub: Any) -> None:
                     help="IoU a detected box needs with an object of its class to take its labels (default 0.5)")
     ex.add_argument("--json", action="store_true", help="print the dataset card as JSON")
     ex.set_defaults(func=extract_command)
+    me = commands.add_parser("merge", help="one dataset from several of one split (no re-extraction)")
+    me.add_argument("datasets", nargs="+", type=Path, help="dataset folders, in order")
+    me.add_argument("--out", type=Path, required=True, help="new dataset folder")
+    me.add_argument("--json", action="store_true", help="print the dataset card as JSON")
+    me.set_defaults(func=merge_command)
     co = commands.add_parser("collect", help="record episodes of a split with GT perception, for extraction")
     co.add_argument("--split", choices=SPLITS, required=True)
     co.add_argument("--episodes", type=int, required=True, help="how many (taken in turn from on/open/close/objnav)")
@@ -100,6 +105,18 @@ def extract_command(args: argparse.Namespace) -> int:
     else:
         print(f"{args.out}: split {card.split}, seeds {card.seed_range[0]}-{card.seed_range[1]}, "
               f"{len(card.sources)} recordings, {card.counts['frames']} frames, samples {card.counts['samples']}")
+    return 0
+
+
+def merge_command(args: argparse.Namespace) -> int:
+    from ogamus.learning.datasets import merge
+
+    card = merge(args.datasets, args.out)
+    if args.json:
+        print(json.dumps(card.to_dict(), indent=1))
+    else:
+        print(f"{args.out}: split {card.split}, {len(card.sources)} recordings, {card.counts['frames']} frames, "
+              f"samples {card.counts['samples']}")
     return 0
 
 

@@ -332,6 +332,55 @@ def _save(out: Path, name: str, **arrays: NDArray[Any]) -> str:
     return name
 
 
+def merge(folders: Sequence[Path], out: Path) -> DatasetCard:
+    """One dataset ``out`` holding the shards of ``folders`` (same split, input spec and detector), in the
+    order given: the same as one extraction of all their recordings in that order, without re-extracting."""
+    import shutil
+
+    if len(folders) < 2:
+        raise DatasetError(f"merge needs at least two datasets, got {len(folders)}")
+    cards = [read_card(f) for f in folders]
+    first = cards[0]
+    for folder, card in zip(folders[1:], cards[1:], strict=True):
+        if card.split != first.split:
+            raise DatasetError(f"{folder} holds the {card.split!r} split, {folders[0]} the {first.split!r} one")
+        if card.detector != first.detector:
+            raise DatasetError(f"{folder} was extracted with detector {card.detector}, {folders[0]} with "
+                               f"{first.detector}; merge datasets of one detector")
+    files = [s["file"] for c in cards for s in c.sources]
+    if len(set(files)) != len(files):
+        twice = sorted({f for f in files if files.count(f) > 1})
+        raise DatasetError(f"these recordings are in more than one of the datasets: {', '.join(twice[:10])}")
+    if (out / CARD_NAME).exists():
+        raise DatasetError(f"{out} already holds a dataset ({CARD_NAME}); choose a new folder")
+    out.mkdir(parents=True, exist_ok=True)
+    shards: dict[str, list[str]] = {k: [] for k in KINDS}
+    index = 0
+    for folder, card in zip(folders, cards, strict=True):
+        by_source = {kind: list(card.shards[kind]) for kind in KINDS}
+        for position in range(max(len(v) for v in by_source.values())):
+            for kind in KINDS:
+                if position < len(by_source[kind]):
+                    name = f"{kind}-{index:05d}.npz"
+                    shutil.copyfile(folder / by_source[kind][position], out / name)
+                    shards[kind].append(name)
+            index += 1
+    counts: dict[str, Any] = {"frames": sum(c.counts["frames"] for c in cards)}
+    for kind in KINDS:
+        total: Counter[str] = Counter()
+        for c in cards:
+            total.update(c.counts[kind])
+        counts[kind] = dict(sorted(total.items()))
+    counts["samples"] = {k: sum(counts[k].values()) for k in KINDS}
+    card = DatasetCard(
+        split=first.split, seed_range=(min(c.seed_range[0] for c in cards), max(c.seed_range[1] for c in cards)),
+        sources=tuple(s for c in cards for s in c.sources), shards={k: tuple(v) for k, v in shards.items()},
+        counts=counts, input_spec=first.input_spec, detector=first.detector,
+    )
+    (out / CARD_NAME).write_text(json.dumps(card.to_dict(), indent=1) + "\n")
+    return card
+
+
 # --------------------------------------------------------------------------- reading back
 
 

@@ -59,3 +59,21 @@ def test_eval_perception_refuses_recordings_of_another_split(recordings: dict[st
                                                              capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["eval-perception", "--split", "test", "--recordings", str(recordings["train"])]) == 1
     assert "another split" in capsys.readouterr().err
+
+
+def test_extract_with_a_detector_and_merge_from_the_command_line(recordings: dict[str, Path], tmp_path: Path,
+                                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    for name in ("a", "b"):
+        folder = tmp_path / f"rec-{name}"
+        folder.mkdir()
+        for f in recordings["train"].glob("*.mcap"):
+            (folder / f"{name}-{f.name}").write_bytes(f.read_bytes())
+        assert main(["dataset", "extract", str(folder), "--out", str(tmp_path / name), "--detector", "gt",
+                     "--match-iou", "0.7", "--json"]) == 0
+        assert json.loads(capsys.readouterr().out)["detector"]["match_iou"] == 0.7
+    assert main(["dataset", "merge", str(tmp_path / "a"), str(tmp_path / "b"), "--out", str(tmp_path / "m"),
+                 "--json"]) == 0
+    card = json.loads(capsys.readouterr().out)
+    assert len(card["sources"]) == 2 and card["detector"]["name"] == "gt"
+    assert main(["dataset", "merge", str(tmp_path / "a"), "--out", str(tmp_path / "n")]) == 1
+    assert "at least two" in capsys.readouterr().err

@@ -145,3 +145,32 @@ def test_core_packages_do_not_import_torch() -> None:
             "ogamus.learning.datasets; print('torch' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_merge_equals_one_extraction_of_all_recordings(recordings: dict[str, Path], tmp_path: Path) -> None:
+    import shutil
+
+    from ogamus.learning.datasets import merge
+
+    original = sorted(recordings["train"].glob("*.mcap"))[0]
+    (tmp_path / "copy").mkdir()
+    shutil.copyfile(original, tmp_path / "copy" / f"again-{original.name}")
+    extract([recordings["train"]], tmp_path / "a", split="train", progress=False)
+    extract([tmp_path / "copy"], tmp_path / "b", split="train", progress=False)
+    together = extract([recordings["train"], tmp_path / "copy"], tmp_path / "one", split="train", progress=False)
+    merged = merge([tmp_path / "a", tmp_path / "b"], tmp_path / "merged")
+    assert merged.to_dict() == together.to_dict()
+    assert read_card(tmp_path / "merged") == merged
+    for kind in ("detector", "open", "relation"):
+        a, b = load_arrays(tmp_path / "merged", kind), load_arrays(tmp_path / "one", kind)
+        assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+    with pytest.raises(DatasetError, match="more than one"):
+        merge([tmp_path / "a", tmp_path / "one"], tmp_path / "twice")
+    extract([recordings["val"]], tmp_path / "v", split="val", progress=False)
+    with pytest.raises(DatasetError, match="split"):
+        merge([tmp_path / "a", tmp_path / "v"], tmp_path / "mixed")
+    extract([tmp_path / "copy"], tmp_path / "c", split="train", progress=False, detector="gt")
+    with pytest.raises(DatasetError, match="detector"):
+        merge([tmp_path / "a", tmp_path / "c"], tmp_path / "detectors")
+    with pytest.raises(DatasetError, match="already holds"):
+        merge([tmp_path / "a", tmp_path / "b"], tmp_path / "merged")
