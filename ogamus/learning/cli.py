@@ -100,23 +100,21 @@ def extract_command(args: argparse.Namespace) -> int:
     card = extract(args.recordings, args.out, split=args.split, every=args.every, progress=not args.json,
                    detector=args.detector, detector_args=parse_config_args(args.detector_arg),
                    match_iou=args.match_iou)
-    if args.json:
-        print(json.dumps(card.to_dict(), indent=1))
-    else:
-        print(f"{args.out}: split {card.split}, seeds {card.seed_range[0]}-{card.seed_range[1]}, "
-              f"{len(card.sources)} recordings, {card.counts['frames']} frames, samples {card.counts['samples']}")
-    return 0
+    return _print_card(card, args.out, args.json)
 
 
 def merge_command(args: argparse.Namespace) -> int:
     from ogamus.learning.datasets import merge
 
-    card = merge(args.datasets, args.out)
-    if args.json:
+    return _print_card(merge(args.datasets, args.out), args.out, args.json)
+
+
+def _print_card(card: Any, out: Path, as_json: bool) -> int:
+    if as_json:
         print(json.dumps(card.to_dict(), indent=1))
     else:
-        print(f"{args.out}: split {card.split}, {len(card.sources)} recordings, {card.counts['frames']} frames, "
-              f"samples {card.counts['samples']}")
+        print(f"{out}: split {card.split}, seeds {card.seed_range[0]}-{card.seed_range[1]}, "
+              f"{len(card.sources)} recordings, {card.counts['frames']} frames, samples {card.counts['samples']}")
     return 0
 
 
