@@ -21,7 +21,7 @@ from collections import Counter
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -40,6 +40,9 @@ from ogamus.learning.features import (
     open_features,
     relation_features,
 )
+
+if TYPE_CHECKING:
+    from ogamus.perception.detectors import Detector
 
 # = ogamus.sim.tasks.SPLIT_SEEDS (a test checks); copied so that learning does not import the simulator
 SPLIT_SEEDS: dict[str, tuple[int, int]] = {"train": (0, 999), "val": (1000, 1999), "test": (2000, 2999)}
@@ -93,8 +96,7 @@ def frame_samples(observation: Observation, min_pixels: int = MIN_PIXELS,
         raise DatasetError(f"step {observation.step} has no ground truth; record with /ground_truth topics")
     out = FrameSamples()
     visible = [(o, box) for o, box in _visible(gt, min_pixels) if o.type in CLASS_INDEX]
-    for _, box in visible:
-        out.boxes.append(box)
+    out.boxes.extend(box for _, box in visible)
     out.labels.extend(CLASS_INDEX[o.type] for o, _ in visible)
     _add_predicate_samples(out, observation, gt, visible)
     if detections is not None:
@@ -220,16 +222,6 @@ def extract(recordings: Sequence[Path], out: Path, *, split: str | None = None, 
         raise DatasetError(f"every must be >= 1, got {every}")
     if not 0.0 < match_iou <= 1.0:
         raise DatasetError(f"match_iou must be in (0, 1], got {match_iou}")
-    detector_card: dict[str, Any] | None = None
-    box_source: Any = None
-    if detector is not None:
-        import ogamus.learning.plugins  # noqa: F401  (registers 'learned')
-        from ogamus.perception.detectors import DETECTORS
-
-        config = dict(detector_args or {})
-        box_source = DETECTORS.create(detector, **config)
-        detector_card = {"name": detector, "args": config, "data_digest": DETECTORS.data_digest(detector, config),
-                         "match_iou": match_iou}
     if split is not None and split not in SPLIT_SEEDS:
         raise DatasetError(f"split must be one of {sorted(SPLIT_SEEDS)}, got {split!r}")
     files = recording_files(recordings)
@@ -246,6 +238,16 @@ def extract(recordings: Sequence[Path], out: Path, *, split: str | None = None, 
         )
     if (out / CARD_NAME).exists():
         raise DatasetError(f"{out} already holds a dataset ({CARD_NAME}); choose a new folder")
+    detector_card: dict[str, Any] | None = None
+    box_source: Detector | None = None
+    if detector is not None:  # after the checks above: building it may load torch and weights
+        import ogamus.learning.plugins  # noqa: F401  (registers 'learned')
+        from ogamus.perception.detectors import DETECTORS
+
+        config = dict(detector_args or {})
+        box_source = DETECTORS.create(detector, **config)
+        detector_card = {"name": detector, "args": config, "data_digest": DETECTORS.data_digest(detector, config),
+                         "match_iou": match_iou}
     out.mkdir(parents=True, exist_ok=True)
     shards: dict[str, list[str]] = {k: [] for k in KINDS}
     counts: dict[str, Counter[str]] = {"detector": Counter(), "open": Counter(), "relation": Counter()}
@@ -347,9 +349,8 @@ def merge(folders: Sequence[Path], out: Path) -> DatasetCard:
         if card.detector != first.detector:
             raise DatasetError(f"{folder} was extracted with detector {card.detector}, {folders[0]} with "
                                f"{first.detector}; merge datasets of one detector")
-    files = [s["file"] for c in cards for s in c.sources]
-    if len(set(files)) != len(files):
-        twice = sorted({f for f in files if files.count(f) > 1})
+    twice = sorted(f for f, n in Counter(s["file"] for c in cards for s in c.sources).items() if n > 1)
+    if twice:
         raise DatasetError(f"these recordings are in more than one of the datasets: {', '.join(twice[:10])}")
     if (out / CARD_NAME).exists():
         raise DatasetError(f"{out} already holds a dataset ({CARD_NAME}); choose a new folder")
