@@ -24,7 +24,7 @@ from ogamus.core.classes import CLASSES, CONTAINER, OPENABLE, RECEPTACLE
 from ogamus.core.errors import ConfigError
 from ogamus.core.types import Atom, Belief, Detection, ObjectBelief, Observation
 from ogamus.learning.features import RELATION_ITEMS, open_crop, open_features, relation_features
-from ogamus.learning.models import DETECTOR_INPUT, decode_detections
+from ogamus.learning.models import DETECTOR_INPUT, DETECTOR_NMS_IOU, decode_detections
 from ogamus.perception.detectors import detection_sort_key
 
 CLASS_INDEX = {c: i for i, c in enumerate(CLASSES)}
@@ -105,13 +105,16 @@ def _nonempty(box: tuple[int, int, int, int]) -> bool:
 class LearnedDetector:
     requires_ground_truth = False
 
-    def __init__(self, model: nn.Module, score_threshold: float = 0.3, max_detections: int = 50) -> None:
+    def __init__(self, model: nn.Module, score_threshold: float = 0.3, max_detections: int = 50,
+                 nms_iou: float = DETECTOR_NMS_IOU) -> None:
         _check_probability("score_threshold", score_threshold)
+        _check_probability("nms_iou", nms_iou)
         if max_detections < 1:
             raise ConfigError(f"max_detections must be >= 1, got {max_detections}")
         self.model = model
         self.score_threshold = score_threshold
         self.max_detections = max_detections
+        self.nms_iou = nms_iou
 
     @torch.no_grad()
     def detect(self, observation: Observation) -> list[Detection]:
@@ -126,7 +129,7 @@ class LearnedDetector:
         found = []
         for cls, score, (x0, y0, x1, y1) in decode_detections(heat[0], box[0], self.score_threshold,
                                                               self.max_detections, w / DETECTOR_INPUT,
-                                                              h / DETECTOR_INPUT):
+                                                              h / DETECTOR_INPUT, self.nms_iou):
             bx0, by0 = min(max(0, round(x0)), w - 1), min(max(0, round(y0)), h - 1)
             bx1, by1 = max(min(w, round(x1)), bx0 + 1), max(min(h, round(y1)), by0 + 1)
             found.append(Detection(CLASSES[cls], float(min(1.0, max(0.0, score))), (bx0, by0, bx1, by1)))
@@ -153,12 +156,15 @@ def make_predictor(open_weights: str, on_weights: str, report_floor: float = 0.0
 
 
 def make_detector(weights: str, score_threshold: float | None = None, max_detections: int = 50,
-                  threads: int = 1) -> LearnedDetector:
-    """``score_threshold`` None: the checkpoint's own (chosen on validation when trained), else 0.3."""
+                  threads: int = 1, nms_iou: float | None = None) -> LearnedDetector:
+    """``score_threshold`` None: the checkpoint's own (chosen on validation when trained), else 0.3.
+    ``nms_iou`` None: the one its threshold was chosen with (1.0, no suppression, for older checkpoints)."""
     from ogamus.learning.checkpoints import load_checkpoint
 
     use_threads(threads)
     model, meta = load_checkpoint(weights, "detector")
     if score_threshold is None:
         score_threshold = float(meta.get("score_threshold", 0.3))
-    return LearnedDetector(model, score_threshold, max_detections)
+    if nms_iou is None:
+        nms_iou = float(meta.get("nms_iou", 1.0))
+    return LearnedDetector(model, score_threshold, max_detections, nms_iou)

@@ -17,6 +17,9 @@ from ogamus.learning.features import CROP_CHANNELS, OPEN_FEATURES, RELATION_FEAT
 
 DETECTOR_INPUT = 224
 DETECTOR_STRIDE = 4
+# of two boxes of one class overlapping more than this, the lower-scoring goes: two heatmap peaks on one
+# object (a long sofa, a table seen at a slant) are one detection; 0.5 as in Faster R-CNN's per-class NMS
+DETECTOR_NMS_IOU = 0.5
 
 
 def _conv(cin: int, cout: int, stride: int = 1) -> nn.Sequential:
@@ -101,15 +104,18 @@ def build(kind: str, arch: dict[str, Any]) -> nn.Module:
 
 
 def decode_detections(heatmap: torch.Tensor, box: torch.Tensor, score_threshold: float, max_detections: int,
-                      scale_x: float, scale_y: float) -> list[tuple[int, float, tuple[float, float, float, float]]]:
-    """One image's ``(class index, score, (x0, y0, x1, y1))`` in input pixels times ``scale``; heatmap C x H x W."""
+                      scale_x: float, scale_y: float, nms_iou: float = DETECTOR_NMS_IOU,
+                      ) -> list[tuple[int, float, tuple[float, float, float, float]]]:
+    """One image's ``(class index, score, (x0, y0, x1, y1))`` in input pixels times ``scale``, by decreasing
+    score; heatmap C x H x W. Of same-class boxes overlapping by IoU above ``nms_iou`` only the best stays
+    (1.0: none is dropped)."""
     scores = torch.sigmoid(heatmap)
     peaks = scores == F.max_pool2d(scores[None], 3, 1, 1)[0]  # a 3x3 local maximum is one object
     flat = (scores * peaks).flatten()
     k = min(max_detections, flat.numel())
     values, indices = torch.topk(flat, k)
     _, h, w = scores.shape
-    out = []
+    out: list[tuple[int, float, tuple[float, float, float, float]]] = []
     for value, index in zip(values.tolist(), indices.tolist(), strict=True):
         if value < score_threshold:
             break
@@ -118,9 +124,19 @@ def decode_detections(heatmap: torch.Tensor, box: torch.Tensor, score_threshold:
         log_w, log_h, dx, dy = box[:, row, col].tolist()
         cx, cy = (col + dx) * DETECTOR_STRIDE, (row + dy) * DETECTOR_STRIDE
         bw, bh = _exp(log_w) * DETECTOR_STRIDE, _exp(log_h) * DETECTOR_STRIDE
-        out.append((cls, value, ((cx - bw / 2) * scale_x, (cy - bh / 2) * scale_y,
-                                 (cx + bw / 2) * scale_x, (cy + bh / 2) * scale_y)))
+        found = ((cx - bw / 2) * scale_x, (cy - bh / 2) * scale_y, (cx + bw / 2) * scale_x, (cy + bh / 2) * scale_y)
+        if all(c != cls or _iou(found, kept) <= nms_iou for c, _, kept in out):
+            out.append((cls, value, found))
     return out
+
+
+def _iou(a: tuple[float, float, float, float], b: tuple[float, float, float, float]) -> float:
+    w = min(a[2], b[2]) - max(a[0], b[0])
+    h = min(a[3], b[3]) - max(a[1], b[1])
+    if w <= 0 or h <= 0:
+        return 0.0
+    inter = w * h
+    return inter / ((a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter)
 
 
 def _exp(v: float) -> float:

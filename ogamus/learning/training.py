@@ -27,7 +27,14 @@ from ogamus.core.classes import CLASSES
 from ogamus.core.errors import ConfigError
 from ogamus.learning.checkpoints import load_checkpoint, save_checkpoint
 from ogamus.learning.datasets import DatasetError, load_arrays, read_card
-from ogamus.learning.models import DETECTOR_INPUT, DETECTOR_STRIDE, CenterNetDetector, OpenClassifier, RelationMLP
+from ogamus.learning.models import (
+    DETECTOR_INPUT,
+    DETECTOR_NMS_IOU,
+    DETECTOR_STRIDE,
+    CenterNetDetector,
+    OpenClassifier,
+    RelationMLP,
+)
 from ogamus.perception.metrics import RankedHits
 
 KINDS = ("detector", "open", "on")
@@ -427,7 +434,8 @@ def _save_detector(out: Path, model: nn.Module, data: Path, config: TrainConfig,
            "epochs_run": len(history), "history": history, "train_seconds": round(time.perf_counter() - started, 2)}
     threshold = operating_threshold(scores, config.operating_precision)
     metrics = {"detector": {**scores["at"][threshold], "score_threshold": threshold, "map50": scores["map50"]}}
-    extra = {"score_threshold": threshold, "val_curve": {str(t): v for t, v in scores["at"].items()}}
+    extra = {"score_threshold": threshold, "nms_iou": DETECTOR_NMS_IOU,
+             "val_curve": {str(t): v for t, v in scores["at"].items()}}
     return _finish(out, "detector", model, data, config, fit, metrics, n_train, n_val, extra)
 
 

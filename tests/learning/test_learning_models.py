@@ -9,7 +9,7 @@ import torch
 from ogamus.belief.predictors import PREDICTORS, PredicatePredictor
 from ogamus.core.classes import CLASSES
 from ogamus.core.errors import ConfigError
-from ogamus.learning.checkpoints import load_checkpoint
+from ogamus.learning.checkpoints import load_checkpoint, save_checkpoint
 from ogamus.learning.training import TrainConfig, detector_targets, train
 from ogamus.perception.detectors import DETECTORS, Detector
 from ogamus.perception.testing import DetectorContract, PredictorContract, contract_beliefs
@@ -88,6 +88,38 @@ def test_detector_targets_peak_at_box_centres() -> None:
     assert np.allclose(np.exp(box[:2, row, col]) * 4, [40, 40])
     flipped, _, _ = detector_targets(boxes, np.array([5], dtype=np.int32), len(CLASSES), flip=True)
     assert np.unravel_index(int(flipped[5].argmax()), flipped[5].shape) == (25, (224 - 60) // 4)  # centre x 164
+
+
+def test_decoding_keeps_one_box_of_a_class_per_place() -> None:
+    from ogamus.learning.models import DETECTOR_NMS_IOU, decode_detections
+
+    heat = torch.full((3, 56, 56), -10.0)
+    heat[1, 20, 20], heat[1, 20, 23] = 2.0, 1.0  # two peaks of one class 12 px apart, 40-px boxes: IoU 0.54
+    heat[2, 20, 22] = 0.5  # another class on the same object
+    heat[1, 40, 40] = 0.0  # the same class elsewhere
+    box = torch.zeros((4, 56, 56))
+    box[:2] = float(torch.log(torch.tensor(10.0)))  # 10 cells = 40 px wide and high
+    found = decode_detections(heat, box, 0.3, 10, 1.0, 1.0)
+    assert [(c, round(s, 2)) for c, s, _ in found] == [(1, 0.88), (2, 0.62), (1, 0.5)]
+    assert found[0][2] == pytest.approx((60.0, 60.0, 100.0, 100.0))
+    assert len(decode_detections(heat, box, 0.3, 10, 1.0, 1.0, nms_iou=1.0)) == 4
+    assert len(decode_detections(heat, box, 0.3, 10, 1.0, 1.0, nms_iou=0.6)) == 4
+    assert DETECTOR_NMS_IOU == 0.5
+
+
+def test_the_detector_suppresses_as_its_threshold_was_chosen(weights: dict[str, Path], dataset: Path,
+                                                             tmp_path: Path) -> None:
+    meta = train("detector", dataset, tmp_path / "d.pt", TrainConfig(epochs=0, progress=False,
+                                                                      init=str(weights["detector"])))
+    assert meta["nms_iou"] == 0.5
+    assert DETECTORS.create("learned", weights=str(tmp_path / "d.pt")).nms_iou == 0.5  # type: ignore[attr-defined]
+    model, _ = load_checkpoint(tmp_path / "d.pt", "detector")
+    kept = {k: v for k, v in meta.items() if k not in ("format", "kind", "classes", "input", "arch", "nms_iou")}
+    save_checkpoint(tmp_path / "old.pt", "detector", model, kept)  # from before the suppression
+    older = DETECTORS.create("learned", weights=str(tmp_path / "old.pt"))
+    assert older.nms_iou == 1.0  # type: ignore[attr-defined]  # its threshold was chosen without it
+    with pytest.raises(ConfigError, match="nms_iou"):
+        DETECTORS.create("learned", weights=str(tmp_path / "d.pt"), nms_iou=1.5)
 
 
 class TestLearnedDetectorContract(DetectorContract):
