@@ -58,12 +58,8 @@ from ogamus.planning import (
 VOLATILE_PREDICATES: frozenset[str] = frozenset({"close_to", "viewing"})
 # arrivals at an object with the object not in view, in a row, before the object is given up once
 UNSEEN_ARRIVALS_TO_GIVE_UP = 5
-# new views (a tilt each) taken while a PickUp's target is in doubt, before giving up on it
-SECOND_LOOKS_BEFORE_PICKUP = 2
-PICKUP_SAME_PLACE = 0.1  # metres between two symbols' positions taken for one thing
-PICKUP_OUTNUMBERED = 1.5  # another class's symbol there with more than this times the target's sightings
 VIEWPOINT_RADIUS = 0.3  # metres round a chosen standing point
-CLOSE_ENOUGH = 1.4  # metres from the camera to an approached object's position (close_to holds within 1.5)
+CLOSE_ENOUGH = 1.4  # metres from the camera to an approached object's box (close_to holds within 1.5)
 SMALL_OBJECT = 0.2  # metres: estimated footprint below which an object is approached to SMALL_APPROACH
 SMALL_APPROACH = 0.7
 PUT_CLEARANCE = 0.1  # metres between a Put's target point and the things already standing there
@@ -143,7 +139,6 @@ class _Routine:
     faced: bool = False
     failures: int = 0
     viewpoint: bool = False  # goal is a chosen standing point, not a disk round the target
-    second_looks: int = 0  # new views taken before a PickUp because the target was in doubt
 
 
 class Agent:
@@ -264,7 +259,6 @@ class _Episode:
         self.failed_objects: Counter[str] = Counter()
         self.set_down_tried: set[str] = set()
         self.unseen_arrivals: Counter[str] = Counter()
-        self.last_unseen_arrival: tuple[str, int] | None = None  # (object, step)
         self.put_to_check: tuple[str, str] | None = None  # (item, receptacle) of the plan's last Put
         self.put_misses: Counter[str] = Counter()  # Puts on a receptacle that landed on something else
         self.failed_from: dict[str, tuple[float, float]] = {}  # where the agent stood when it gave up on an object
@@ -317,21 +311,11 @@ class _Episode:
     def _arrived(self, target_id: str, belief: Belief) -> None:
         """An approach ended. Arriving again and again without the object in view and close means it is
         not where we think (or hidden from there): the plan would send us back for ever. A detector that misses it
-        now and then (noisy, learned) is not given up on: the count restarts whenever the object is seen.
-
-        Each unseen arrival sends the next approach to another side of the object (the learned detector
-        misses a box on the floor looked down at from close by, and sees it from a metre away across it),
-        and counts once a step: the re-planned approach begins inside its goal region and ends at once,
-        so one step's retries would otherwise use up all five arrivals (twice over, the object given up)
-        without the agent having moved."""
+        now and then (noisy, learned) is not given up on: the count restarts whenever the object is seen."""
         if {Atom("viewing", (target_id,)), Atom("close_to", (target_id,))} <= belief.state:
             self.unseen_arrivals[target_id] = 0
             return
-        if self.last_unseen_arrival == (target_id, belief.step):
-            return
-        self.last_unseen_arrival = (target_id, belief.step)
         self.unseen_arrivals[target_id] += 1
-        self.failed_from[target_id] = self.pose
         if self.unseen_arrivals[target_id] >= UNSEEN_ARRIVALS_TO_GIVE_UP:
             self.unseen_arrivals[target_id] = 0
             self._blame(target_id)
@@ -618,16 +602,15 @@ class _Episode:
             target = None
         if target is None:
             return _Routine(label, step, "primitive")  # nothing to do in the world: effects are symbolic
-        # close_to is measured from the camera to the object's position (on its seen surface, below its
-        # top): a low thing needs a nearer stand than a thing at eye level. Reckoned from its top instead,
-        # an open box on the floor was approached to 1.55 m, "arrived at" and never close_to, for good
-        reach = self._close_reach(target.position[2])
-        radius = min(self.config.approach_distance, reach)
+        # close_to is measured from the camera: a low thing needs a nearer stand than a thing at eye level
+        top = target.bounds[1][2] if target.bounds is not None else target.position[2]
+        below = max(0.0, self.camera_height - top)
+        radius = min(self.config.approach_distance, max(0.5, math.sqrt(max(0.0, CLOSE_ENOUGH**2 - below**2))))
         if target.bounds is not None and max(np.subtract(target.bounds[1][:2], target.bounds[0][:2])) < SMALL_OBJECT:
             radius = min(radius, SMALL_APPROACH)  # a pen a metre away covers too few pixels to be detected
         goal = NavigationGoal(target.position[0], target.position[1], radius, face=target.position)
-        # after a failure, try from another side: what hid the object or kept it out of reach may not be there
-        viewpoint = self._other_viewpoint(target, reach) if target.id in self.failed_from else None
+        # after a failure, try from another side: what hid the object or kept it out of reach may not there
+        viewpoint = self._other_viewpoint(target) if target.id in self.failed_from else None
         if viewpoint is not None:
             goal = NavigationGoal(viewpoint[0], viewpoint[1], VIEWPOINT_RADIUS, face=target.position)
         primitive = _PRIMITIVES.get(_base_name(name))
@@ -637,37 +620,27 @@ class _Episode:
                             viewpoint=viewpoint is not None)
         return _Routine(label, step, "navigate", goal=goal, target_id=target.id, viewpoint=viewpoint is not None)
 
-    def _close_reach(self, height: float) -> float:
-        """Horizontal distance from a point at ``height`` within which the camera is ``CLOSE_ENOUGH`` to
-        it (at least 0.5 m: nearer, the agent would stand in the furniture)."""
-        below = max(0.0, self.camera_height - height)
-        return max(0.5, math.sqrt(max(0.0, CLOSE_ENOUGH**2 - below**2)))
-
-    def _other_viewpoint(self, target: ObjectBelief, reach: float) -> tuple[float, float] | None:
-        """A free, mapped standing point within ``reach`` of ``target`` (``close_to`` holds there: a box on
-        the floor needs a nearer stand than a fridge), seen from a bearing at least 60 degrees away from
-        the one we failed from; the nearest such point to the agent. Round an object by a wall there may
-        be none: then a point on the same side at least ``VIEWPOINT_RADIUS`` + 0.25 m from where we
-        failed. None when the map has neither."""
+    def _other_viewpoint(self, target: ObjectBelief) -> tuple[float, float] | None:
+        """A free, mapped standing point near ``target``, seen from a bearing at least 60 degrees away from
+        the one we failed from; the nearest such point to the agent. None when the map has none."""
         tx, ty = target.position[0], target.position[1]
-        failed = self.failed_from[target.id]
-        failed_bearing = math.atan2(failed[1] - ty, failed[0] - tx)
+        fx, fy = self.failed_from[target.id]
+        failed_bearing = math.atan2(fy - ty, fx - tx)
         free = self.grid.free_mask() & self.grid.traversable(unknown_is_free=False)
-        best: tuple[bool, float, tuple[float, float]] | None = None
+        best: tuple[float, tuple[float, float]] | None = None
         for k in range(12):
             bearing = k * math.pi / 6.0
-            same_side = abs((bearing - failed_bearing + math.pi) % (2.0 * math.pi) - math.pi) < math.radians(60.0)
-            for distance in [d for d in (0.5, 0.75, 1.0, 1.25) if d <= reach + 1e-9]:
+            if abs((bearing - failed_bearing + math.pi) % (2.0 * math.pi) - math.pi) < math.radians(60.0):
+                continue
+            for distance in (0.75, 1.0, 1.25):
                 point = (tx + distance * math.cos(bearing), ty + distance * math.sin(bearing))
                 cell = self.grid.world_to_cell(*point)
                 if not self.grid.contains(cell) or not free[cell]:
                     continue
-                if same_side and math.dist(point, failed) < VIEWPOINT_RADIUS + 0.25:
-                    continue
-                key = (same_side, math.dist(point, self.pose), point)
-                if best is None or key < best:
-                    best = key
-        return best[2] if best is not None else None
+                cost = math.dist(point, self.pose)
+                if best is None or cost < best[0]:
+                    best = (cost, point)
+        return best[1] if best is not None else None
 
     def _routine_action(self, routine: _Routine, belief: Belief, observation: Observation) -> Action | None:
         pose = observation.pose
@@ -701,14 +674,6 @@ class _Episode:
         if routine.queue:
             return routine.queue.popleft()
         if routine.primitive is not None and not routine.done:
-            if routine.primitive.kind is ActionKind.PICK_UP and routine.target_id is not None:
-                doubt = _pickup_doubt(routine.target_id, belief)
-                if doubt:
-                    if routine.second_looks >= SECOND_LOOKS_BEFORE_PICKUP:
-                        self._give_up(routine, doubt)
-                        return None
-                    routine.second_looks += 1
-                    return Action(ActionKind.LOOK_DOWN if pose.horizon < 30.0 - 1e-6 else ActionKind.LOOK_UP)
             return routine.primitive
         return None
 
@@ -721,25 +686,6 @@ _PRIMITIVES: dict[str, ActionKind] = {
     "open": ActionKind.OPEN,
     "close": ActionKind.CLOSE,
 }
-
-
-def _pickup_doubt(target_id: str, belief: Belief) -> str:
-    """Why a PickUp of ``target_id`` now might take another thing ('' when there is no doubt).
-
-    PickUp takes whatever pickupable object lies at the aimed point, and a held object is out of view
-    for good: a cup picked up for a cell phone is carried to the goal's receptacle and the agent stops
-    there. With the learned detector that was 25 of the 102 PickUps of the on test (19 of the 65
-    failures), nearly always a symbol of few sightings at the very place of a symbol of another class seen
-    far more often: the class the detector gave that object once or twice. A target merely not detected
-    in the current frame is no reason (a small thing looked down at from close by often is not, and
-    giving up on it cost more episodes than it saved)."""
-    target = belief.object(target_id)
-    for other in belief.objects:
-        if (other.id != target_id and other.cls != target.cls and other.cls in PICKUPABLE
-                and other.sightings > PICKUP_OUTNUMBERED * target.sightings
-                and math.dist(other.position, target.position) <= PICKUP_SAME_PLACE):
-            return f"{target_id} is also seen as {other.id} ({other.sightings} sightings to {target.sightings})"
-    return ""
 
 
 def _aim(kind: ActionKind, obj: ObjectBelief, belief: Belief, attempt: int = 0) -> tuple[float, float, float]:

@@ -51,3 +51,11 @@ def test_a_put_that_lands_on_something_else_is_seen_and_put_right(env: Household
     assert after_first.plan.subgoal == "looking where the put object landed"
     assert records[puts[0] + 2].action.kind is not ActionKind.STOP  # perception said: not on the burner
     assert records[puts[1] + 2].action.kind is ActionKind.STOP
+
+
+def test_a_put_off_the_receptacle_is_retried_above_its_seen_face(env: HouseholdEnv) -> None:
+    # the side table's estimated box reaches past it; carried at a slant the clock would not fit on it
+    records = run(env, on_spec("bathroom", 2001, "alarmclock", "sidetable", (1.125, 2.425), 270.0))
+    puts = [r for r in records if r.action.kind is ActionKind.PUT]
+    assert [r.result.success for r in puts] == [False, True]
+    assert "no object within" in puts[0].result.reason and puts[0].action.target != puts[1].action.target
