@@ -19,8 +19,11 @@ from recorder import topics as T
 REPO = Path(__file__).resolve().parents[2]
 
 WRITER_SCRIPT = textwrap.dedent("""
-    import sys, time
+    import signal, sys, time
     from recorder import EpisodeRecorder
+
+    # a shell's background job (make test &) starts us with SIGINT ignored; a user's Ctrl-C is what we test
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     from recorder.synthetic import synthetic_info, synthetic_steps
 
     directory, steps, use_with = sys.argv[1], int(sys.argv[2]), sys.argv[3] == "with"
