@@ -14,6 +14,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from ogamus.learning.features import CROP_CHANNELS, OPEN_FEATURES, RELATION_FEATURES
+from ogamus.perception.boxes import box_iou
 
 DETECTOR_INPUT = 224
 DETECTOR_STRIDE = 4
@@ -125,18 +126,9 @@ def decode_detections(heatmap: torch.Tensor, box: torch.Tensor, score_threshold:
         cx, cy = (col + dx) * DETECTOR_STRIDE, (row + dy) * DETECTOR_STRIDE
         bw, bh = _exp(log_w) * DETECTOR_STRIDE, _exp(log_h) * DETECTOR_STRIDE
         found = ((cx - bw / 2) * scale_x, (cy - bh / 2) * scale_y, (cx + bw / 2) * scale_x, (cy + bh / 2) * scale_y)
-        if all(c != cls or _iou(found, kept) <= nms_iou for c, _, kept in out):
+        if all(c != cls or box_iou(found, kept) <= nms_iou for c, _, kept in out):
             out.append((cls, value, found))
     return out
-
-
-def _iou(a: tuple[float, float, float, float], b: tuple[float, float, float, float]) -> float:
-    w = min(a[2], b[2]) - max(a[0], b[0])
-    h = min(a[3], b[3]) - max(a[1], b[1])
-    if w <= 0 or h <= 0:
-        return 0.0
-    inter = w * h
-    return inter / ((a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter)
 
 
 def _exp(v: float) -> float:

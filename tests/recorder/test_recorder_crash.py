@@ -21,10 +21,10 @@ REPO = Path(__file__).resolve().parents[2]
 WRITER_SCRIPT = textwrap.dedent("""
     import signal, sys, time
     from recorder import EpisodeRecorder
-
-    # a shell's background job (make test &) starts us with SIGINT ignored; a user's Ctrl-C is what we test
-    signal.signal(signal.SIGINT, signal.default_int_handler)
     from recorder.synthetic import synthetic_info, synthetic_steps
+
+    # a shell's background job may start us with SIGINT ignored; a user's Ctrl-C is what we test
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
     directory, steps, use_with = sys.argv[1], int(sys.argv[2]), sys.argv[3] == "with"
     info = synthetic_info(seed=3)
