@@ -275,9 +275,7 @@ class _Episode:
             and observation.last_result is not None
             and not observation.last_result.success
         ):
-            pose = observation.pose
-            yaw = math.radians(pose.yaw)
-            self.grid.mark_blocked(pose.x + 0.3 * math.cos(yaw), pose.y + 0.3 * math.sin(yaw))
+            self.navigator.on_move_failed(self.grid, observation.pose)
             changed = True
         return bool(changed)
 

@@ -62,7 +62,7 @@ class TrainConfig:
                 raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.epochs < (0 if self.init is not None else 1):
             raise ConfigError(f"epochs must be >= 1 (0 only with init: keep its weights, re-select the detector's "
-                              f"threshold), got {self.epochs}")
+                              f"or open classifier's threshold), got {self.epochs}")
         if not self.lr > 0:
             raise ConfigError(f"lr must be > 0, got {self.lr}")
         if self.operating_precision is not None and not 0.0 < self.operating_precision < 1.0:
@@ -191,10 +191,42 @@ def train_open(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]:
         return F.binary_cross_entropy_with_logits(m(crops, geometry, classes), labels, pos_weight=pos_weight)
 
     fit = _fit(model, train, val, loss_fn, config, generator, "train open", augment=_augment_crops)
+    if not fit["history"]:  # 0 epochs: the given weights, only their decision threshold chosen anew
+        fit["val_loss"] = evaluate_loss(model, val, loss_fn, config.batch_size)
+    truth = val[3].numpy() > 0.5
     with torch.no_grad():
         p = torch.cat([torch.sigmoid(model(c, g, k)) for c, g, k, _ in _batches(val, 256, None)]).numpy()
-    metrics = _precision_recall(p >= 0.5, val[3].numpy() > 0.5)
+    threshold = open_decision_threshold(p, truth)
+    _shift_decision(model, threshold)
+    metrics = {**_precision_recall(p >= threshold, truth), "decision_threshold": threshold,
+               "at_0.5_before": _precision_recall(p >= 0.5, truth)}
     return _finish(out, "open", model, data, config, fit, {"open": metrics}, len(train[0]), len(val[0]))
+
+
+OPEN_THRESHOLDS: tuple[float, ...] = tuple(round(0.01 * k, 2) for k in range(5, 96))  # 0.05 ... 0.95
+
+
+def open_decision_threshold(probabilities: NDArray[np.floating[Any]], truth: NDArray[np.bool_]) -> float:
+    """The probability of best F1 on validation (ties: the one nearest 0.5). The loss weights the rare
+    open crops up, which moves the classifier's 0.5 towards recall; the weighting is kept for learning and
+    the operating point chosen here, as the detector's score threshold is."""
+    def key(t: float) -> tuple[float, float]:
+        m = _precision_recall(probabilities >= t, truth)
+        p, r = m["precision"], m["recall"]
+        return (2 * p * r / (p + r) if p + r > 0 else 0.0, -abs(t - 0.5))
+
+    return max(OPEN_THRESHOLDS, key=key)
+
+
+def _shift_decision(model: nn.Module, threshold: float) -> None:
+    """Fold ``threshold`` into the classifier's last bias: its probability then reaches 0.5 exactly where
+    it reached ``threshold``, so every user (predictor, belief, evaluation) keeps reading 0.5 as the line."""
+    head = model.get_submodule("head")
+    last = head[-1] if isinstance(head, nn.Sequential) else None
+    if not isinstance(last, nn.Linear) or last.bias is None:
+        raise ConfigError(f"the open classifier's head must end in a biased nn.Linear, got {last!r}")
+    with torch.no_grad():
+        last.bias.sub_(math.log(threshold / (1.0 - threshold)))
 
 
 # --------------------------------------------------------------------------- on / inside
@@ -526,8 +558,9 @@ TRAINERS: dict[str, Callable[[Path, Path, TrainConfig], dict[str, Any]]] = {
 def train(kind: str, data: Path, out: Path, config: TrainConfig) -> dict[str, Any]:
     if kind not in TRAINERS:
         raise ConfigError(f"model kind must be one of {sorted(TRAINERS)}, got {kind!r}")
-    if config.epochs == 0 and kind != "detector":
-        raise ConfigError(f"0 epochs only re-selects a detector's score threshold; a {kind} model needs epochs >= 1")
+    if config.epochs == 0 and kind not in ("detector", "open"):
+        raise ConfigError(f"0 epochs only re-selects a detector's score threshold or an open classifier's "
+                          f"decision threshold; a {kind} model needs epochs >= 1")
     for split in ("train", "val"):
         if not (data / split).is_dir():
             raise DatasetError(f"{data} needs a {split}/ dataset (ogamus dataset extract ... --out {data / split})")

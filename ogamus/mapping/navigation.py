@@ -217,8 +217,8 @@ class Navigator:
         """The action towards the heading whose next step best approaches ``target``.
 
         First choice: a step that stays on traversable cells and gets closer. Failing that, any step
-        that does not cross a known obstacle (it may brush an inflated zone; a collision marks the
-        map). None when every heading's step crosses an obstacle.
+        that does not cross a known obstacle up to ``collision_distance`` ahead (it may brush an inflated
+        zone; a collision marks the map there). None when every heading's step crosses an obstacle.
         """
         cfg = self.config
         n = cfg.headings
@@ -226,11 +226,15 @@ class Navigator:
         current = round(pose.yaw / cfg.rotation_step) % n
         distance_now = math.dist(here, target)
         occupied_free = ~grid_map.occupied_mask()
+        # a fallback step is checked up to where a collision would be marked (``on_move_failed``): a step
+        # that failed from here is then not tried again (checked only to its end, it was, for good)
+        probe = max(cfg.move_step, cfg.collision_distance)
         best: tuple[float, int, int] | None = None  # (score, turns, heading) of a clear, closer step
         fallback: tuple[float, int, int] | None = None
         for k in range(n):
             angle = math.radians(k * cfg.rotation_step)
             after = (here[0] + cfg.move_step * math.cos(angle), here[1] + cfg.move_step * math.sin(angle))
+            ahead = (here[0] + probe * math.cos(angle), here[1] + probe * math.sin(angle))
             remaining = math.dist(after, target)
             turns = min((k - current) % n, (current - k) % n)
             # steps to go: turns now, this step, the rest of the way, and the turns still needed there
@@ -241,7 +245,7 @@ class Navigator:
             candidate = (score, turns, k)
             if remaining < distance_now - 1e-6 and segment_clear(grid_map, trav, here, after):
                 best = candidate if best is None or candidate < best else best
-            elif (fallback is None or candidate < fallback) and segment_clear(grid_map, occupied_free, here, after):
+            elif (fallback is None or candidate < fallback) and segment_clear(grid_map, occupied_free, here, ahead):
                 fallback = candidate
         if best is not None:
             heading, reason = best[2], "following the path"

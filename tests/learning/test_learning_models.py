@@ -1,8 +1,10 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 
@@ -10,7 +12,7 @@ from ogamus.belief.predictors import PREDICTORS, PredicatePredictor
 from ogamus.core.classes import CLASSES
 from ogamus.core.errors import ConfigError
 from ogamus.learning.checkpoints import load_checkpoint, save_checkpoint
-from ogamus.learning.training import TrainConfig, detector_targets, train
+from ogamus.learning.training import TrainConfig, _open_tensors, detector_targets, open_decision_threshold, train
 from ogamus.perception.detectors import DETECTORS, Detector
 from ogamus.perception.testing import DetectorContract, PredictorContract, contract_beliefs
 
@@ -190,7 +192,7 @@ def test_zero_epochs_reselect_a_detectors_threshold_and_keep_its_weights(weights
     with pytest.raises(ConfigError, match="0 only with init"):
         TrainConfig(epochs=0)
     with pytest.raises(ConfigError, match="only re-selects a detector"):
-        train("open", dataset, tmp_path / "x.pt", TrainConfig(epochs=0, progress=False, init=str(weights["open"])))
+        train("on", dataset, tmp_path / "x.pt", TrainConfig(epochs=0, progress=False, init=str(weights["on"])))
     with pytest.raises(ConfigError, match="operating_precision"):
         TrainConfig(operating_precision=1.5)
 
@@ -206,3 +208,31 @@ def test_learned_plugins_set_torch_threads_and_refuse_fewer_than_one(weights: di
             DETECTORS.create("learned", weights=str(weights["detector"]), threads=0)
     finally:
         torch.set_num_threads(before)
+
+
+def test_the_open_decision_threshold_is_the_validation_best_f1_nearest_one_half() -> None:
+    positives, negatives = np.full(10, 0.8), np.concatenate([np.full(10, 0.6), np.full(10, 0.2)])
+    truth = np.concatenate([np.ones(10, bool), np.zeros(20, bool)])
+    assert open_decision_threshold(np.concatenate([positives, negatives]), truth) == 0.61  # first above 0.6
+    separable = np.concatenate([np.full(10, 0.9), np.full(20, 0.1)])
+    assert open_decision_threshold(separable, truth) == 0.5  # any between would do: keep 0.5
+
+
+def test_zero_epochs_fold_an_open_classifiers_decision_threshold_into_its_head(weights: dict[str, Path],
+                                                                                 dataset: Path, tmp_path: Path) -> None:
+    meta = train("open", dataset, tmp_path / "cal.pt", TrainConfig(epochs=0, progress=False, init=str(weights["open"])))
+    threshold = meta["val_metrics"]["open"]["decision_threshold"]
+    start, _ = load_checkpoint(weights["open"], "open")
+    shifted, _ = load_checkpoint(tmp_path / "cal.pt", "open")
+    changed = [k for k, v in start.state_dict().items() if not torch.equal(v, shifted.state_dict()[k])]
+    assert changed in ([], ["head.3.bias"]) and (changed != []) == (threshold != 0.5)
+    crops, geometry, classes, labels = _open_tensors(dataset / "val", "val")
+    with torch.no_grad():
+        before, after = start(crops, geometry, classes), shifted(crops, geometry, classes)
+    assert torch.allclose(before - after, torch.full_like(before, math.log(threshold / (1 - threshold))), atol=1e-5)
+    said_open = (torch.sigmoid(after) >= 0.5).numpy()
+    truth = labels.numpy() > 0.5
+    metrics = meta["val_metrics"]["open"]
+    assert metrics["predicted"] == said_open.sum() and metrics["positives"] == truth.sum()
+    hits = int((said_open & truth).sum())
+    assert metrics["precision"] == pytest.approx(hits / said_open.sum() if said_open.any() else 1.0)

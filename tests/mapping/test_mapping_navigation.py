@@ -196,3 +196,35 @@ def test_the_plan_starts_at_the_agent_and_ends_in_the_goal_region() -> None:
     assert any(1.6 <= y <= 2.4 and abs(x - 1.5) < 0.06 for x, y in path)  # through the door
     step = navigator.decide(grid, pose, goal)
     assert step.path[0] == path[0] and step.waypoint is not None
+
+
+@pytest.mark.parametrize("seed", [24, 25])  # of seeds 0-39, the worlds where it happened
+def test_a_move_that_failed_is_not_tried_again_from_the_same_pose(seed: int) -> None:
+    """Things not on the map stop MoveAheads; the collision is marked 0.3 m ahead, beyond the 0.25 m step.
+    The navigator's fallback step must see that mark, or it retries the same move until the caller gives up
+    (the household agent did so up to 19 times in a row)."""
+    rng = np.random.default_rng(seed)
+    truth, origin = grid_world(81, RES)
+    for _ in range(8):
+        x, y = rng.uniform(-3.0, 3.0, 2)
+        w, h = rng.uniform(0.1, 0.8, 2)
+        if math.hypot(x, y) > 1.0:
+            fill(truth, origin, RES, (x - w / 2, y - h / 2, x + w / 2, y + h / 2), OCCUPIED)
+    known, _ = grid_world(81, RES)
+    grid = map_of(known, origin)
+    agent = KinematicAgent(truth, origin, pose=Pose(0.03, -0.04, 1.5, 0.0, 30.0))  # off the cell centres
+    navigator = Navigator()
+    failed: list[tuple[float, float, float]] = []
+    for _ in range(4):
+        gx, gy = rng.uniform(-3.3, 3.3, 2)
+        goal = NavigationGoal(float(gx), float(gy), radius=0.5)
+        for _ in range(150):
+            decision = navigator.decide(grid, agent.pose, goal)
+            if decision.action is None:
+                break
+            if not agent.step(decision.action):
+                failed.append((round(agent.pose.x, 3), round(agent.pose.y, 3), agent.pose.yaw))
+                navigator.on_move_failed(grid, agent.pose)
+        assert decision.action is None, f"still moving after 150 steps towards {goal}"
+    assert failed, "no hidden obstacle was hit: the test exercises nothing"
+    assert len(set(failed)) == len(failed), sorted(failed)
