@@ -261,9 +261,26 @@ class WorkerState:
 _PROCESS_STATE: WorkerState | None = None
 
 
+def exit_with_parent(poll_seconds: float = 1.0) -> None:
+    """From now on, end this process soon after its parent is gone. A pool worker whose eval was killed
+    (SIGTERM, SIGKILL: no ``finally`` runs there) would otherwise run on, taking the cores, unseen. Its
+    episode's recording is left unfinished, as after any crash (``ogamus inspect --recover``)."""
+    import threading
+
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(poll_seconds)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+
+
 def _init_pool_worker(labels: multiprocessing.queues.Queue[str]) -> None:
     import atexit
 
+    exit_with_parent()
     global _PROCESS_STATE
     _PROCESS_STATE = WorkerState(labels.get(timeout=60))
     atexit.register(_PROCESS_STATE.close)

@@ -142,3 +142,48 @@ def test_recordings_go_to_one_folder_per_row_and_worker(tmp_path: Path) -> None:
     for outcome in summary.outcomes.values():
         assert outcome.recording is not None and Path(outcome.recording).parent == folder
         assert Path(outcome.recording).stat().st_size > 0
+
+
+PARENT_SCRIPT = """
+import multiprocessing, os, sys, time
+from concurrent.futures import ProcessPoolExecutor
+from ogamus.eval.pool import exit_with_parent
+
+def watched() -> None:
+    exit_with_parent(poll_seconds=0.1)
+
+if __name__ == "__main__":
+    pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=watched)
+    print(pool.submit(os.getpid).result(), flush=True)
+    time.sleep(60)
+"""
+
+
+def test_pool_workers_end_when_their_eval_is_killed(tmp_path: Path) -> None:
+    """Killed with SIGKILL (or SIGTERM), the eval runs no ``finally``: its workers must notice by themselves."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "parent.py"
+    script.write_text(PARENT_SCRIPT)
+    parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    assert parent.stdout is not None
+    worker = int(parent.stdout.readline())
+    os.kill(worker, 0)  # alive
+    parent.send_signal(signal.SIGKILL)
+    parent.wait(timeout=10)
+    deadline = time.monotonic() + 10.0
+    stat = Path(f"/proc/{worker}/stat")
+    while time.monotonic() < deadline:
+        try:
+            os.kill(worker, 0)
+            if stat.exists() and stat.read_text().rsplit(")", 1)[1].split()[0] == "Z":
+                return  # exited; a container's init may not reap it at once
+        except (ProcessLookupError, FileNotFoundError):
+            return
+        time.sleep(0.1)
+    os.kill(worker, signal.SIGKILL)
+    raise AssertionError(f"worker {worker} still running 10 s after its parent was killed")
