@@ -152,6 +152,11 @@ def evaluate_loss(model: nn.Module, data: Batch, loss_fn: LossFn, batch_size: in
     return total / max(1, count)
 
 
+def _f1(metrics: dict[str, float]) -> float:
+    p, r = metrics["precision"], metrics["recall"]
+    return 2 * p * r / (p + r) if p + r > 0 else 0.0
+
+
 def _precision_recall(predicted: NDArray[np.bool_], truth: NDArray[np.bool_]) -> dict[str, float]:
     tp = int((predicted & truth).sum())
     p, t = int(predicted.sum()), int(truth.sum())
@@ -210,12 +215,7 @@ def open_decision_threshold(probabilities: NDArray[np.floating[Any]], truth: NDA
     """The probability of best F1 on validation (ties: the one nearest 0.5). The loss weights the rare
     open crops up, which moves the classifier's 0.5 towards recall; the weighting is kept for learning and
     the operating point chosen here, as the detector's score threshold is."""
-    def key(t: float) -> tuple[float, float]:
-        m = _precision_recall(probabilities >= t, truth)
-        p, r = m["precision"], m["recall"]
-        return (2 * p * r / (p + r) if p + r > 0 else 0.0, -abs(t - 0.5))
-
-    return max(OPEN_THRESHOLDS, key=key)
+    return max(OPEN_THRESHOLDS, key=lambda t: (_f1(_precision_recall(probabilities >= t, truth)), -abs(t - 0.5)))
 
 
 def _shift_decision(model: nn.Module, threshold: float) -> None:
@@ -517,11 +517,7 @@ def _decoded_frames(
 
 
 def best_f1_threshold(scores: dict[str, Any]) -> float:
-    def f1(v: dict[str, float]) -> float:
-        p, r = v["precision"], v["recall"]
-        return 2 * p * r / (p + r) if p + r > 0 else 0.0
-
-    return max(SCORE_THRESHOLDS, key=lambda t: (f1(scores["at"][t]), t))
+    return max(SCORE_THRESHOLDS, key=lambda t: (_f1(scores["at"][t]), t))
 
 
 def operating_threshold(scores: dict[str, Any], precision: float | None) -> float:
