@@ -58,6 +58,10 @@ from ogamus.planning import (
 VOLATILE_PREDICATES: frozenset[str] = frozenset({"close_to", "viewing"})
 # arrivals at an object with the object not in view, in a row, before the object is given up once
 UNSEEN_ARRIVALS_TO_GIVE_UP = 5
+# new views (a tilt each) taken while a PickUp's target is in doubt, before giving up on it
+SECOND_LOOKS_BEFORE_PICKUP = 2
+PICKUP_SAME_PLACE = 0.1  # metres between two symbols' positions taken for one thing
+PICKUP_OUTNUMBERED = 1.5  # another class's symbol there with more than this times the target's sightings
 VIEWPOINT_RADIUS = 0.3  # metres round a chosen standing point
 CLOSE_ENOUGH = 1.4  # metres from the camera to an approached object's box (close_to holds within 1.5)
 SMALL_OBJECT = 0.2  # metres: estimated footprint below which an object is approached to SMALL_APPROACH
@@ -139,6 +143,7 @@ class _Routine:
     faced: bool = False
     failures: int = 0
     viewpoint: bool = False  # goal is a chosen standing point, not a disk round the target
+    second_looks: int = 0  # new views taken before a PickUp because the target was in doubt
 
 
 class Agent:
@@ -259,6 +264,7 @@ class _Episode:
         self.failed_objects: Counter[str] = Counter()
         self.set_down_tried: set[str] = set()
         self.unseen_arrivals: Counter[str] = Counter()
+        self.last_unseen_arrival: tuple[str, int] | None = None  # (object, step)
         self.put_to_check: tuple[str, str] | None = None  # (item, receptacle) of the plan's last Put
         self.put_misses: Counter[str] = Counter()  # Puts on a receptacle that landed on something else
         self.failed_from: dict[str, tuple[float, float]] = {}  # where the agent stood when it gave up on an object
@@ -309,10 +315,17 @@ class _Episode:
     def _arrived(self, target_id: str, belief: Belief) -> None:
         """An approach ended. Arriving again and again without the object in view and close means it is
         not where we think (or hidden from there): the plan would send us back for ever. A detector that misses it
-        now and then (noisy, learned) is not given up on: the count restarts whenever the object is seen."""
+        now and then (noisy, learned) is not given up on: the count restarts whenever the object is seen.
+
+        Arrivals count once a step: the re-planned approach begins inside its goal region and ends at once,
+        so one step's retries would otherwise use up all five arrivals (twice over, the object given up
+        after two steps without the agent having moved or looked again)."""
         if {Atom("viewing", (target_id,)), Atom("close_to", (target_id,))} <= belief.state:
             self.unseen_arrivals[target_id] = 0
             return
+        if self.last_unseen_arrival == (target_id, belief.step):
+            return
+        self.last_unseen_arrival = (target_id, belief.step)
         self.unseen_arrivals[target_id] += 1
         if self.unseen_arrivals[target_id] >= UNSEEN_ARRIVALS_TO_GIVE_UP:
             self.unseen_arrivals[target_id] = 0
@@ -672,6 +685,14 @@ class _Episode:
         if routine.queue:
             return routine.queue.popleft()
         if routine.primitive is not None and not routine.done:
+            if routine.primitive.kind is ActionKind.PICK_UP and routine.target_id is not None:
+                doubt = _pickup_doubt(routine.target_id, belief)
+                if doubt:
+                    if routine.second_looks >= SECOND_LOOKS_BEFORE_PICKUP:
+                        self._give_up(routine, doubt)
+                        return None
+                    routine.second_looks += 1
+                    return Action(ActionKind.LOOK_DOWN if pose.horizon < 30.0 - 1e-6 else ActionKind.LOOK_UP)
             return routine.primitive
         return None
 
@@ -684,6 +705,24 @@ _PRIMITIVES: dict[str, ActionKind] = {
     "open": ActionKind.OPEN,
     "close": ActionKind.CLOSE,
 }
+
+
+def _pickup_doubt(target_id: str, belief: Belief) -> str:
+    """Why a PickUp of ``target_id`` now might take another thing ('' when there is no doubt).
+
+    PickUp takes whatever pickupable object lies at the aimed point, and a held object is out of view
+    for good: a cup picked up for a cell phone is carried to the goal's receptacle and the agent stops
+    there. With the learned detector that was 17 of the 21 wrong stops of the on test (session 6),
+    nearly always a symbol of few sightings at the very place of a symbol of another class seen far more
+    often: the class the detector gave that object once or twice. A target merely not detected in the
+    current frame is no reason (a small thing looked down at from close by often is not)."""
+    target = belief.object(target_id)
+    for other in belief.objects:
+        if (other.id != target_id and other.cls != target.cls and other.cls in PICKUPABLE
+                and other.sightings > PICKUP_OUTNUMBERED * target.sightings
+                and math.dist(other.position, target.position) <= PICKUP_SAME_PLACE):
+            return f"{target_id} is also seen as {other.id} ({other.sightings} sightings to {target.sightings})"
+    return ""
 
 
 def _aim(kind: ActionKind, obj: ObjectBelief, belief: Belief, attempt: int = 0) -> tuple[float, float, float]:

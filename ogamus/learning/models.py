@@ -34,8 +34,10 @@ class OpenClassifier(nn.Module):
         super().__init__()
         self.arch: dict[str, Any] = {"num_classes": num_classes, "width": width, "embedding": embedding}
         w = width
-        self.body = nn.Sequential(_conv(CROP_CHANNELS, w, 2), _conv(w, 2 * w, 2), _conv(2 * w, 4 * w, 2),
-                                  _conv(4 * w, 4 * w, 2), nn.AdaptiveAvgPool2d(1), nn.Flatten())
+        # a second, stride-1 conv at 16, 8 and 4 px: four convs alone under-fitted (train loss = val loss)
+        self.body = nn.Sequential(_conv(CROP_CHANNELS, w, 2), _conv(w, 2 * w, 2), _conv(2 * w, 2 * w),
+                                  _conv(2 * w, 4 * w, 2), _conv(4 * w, 4 * w), _conv(4 * w, 4 * w, 2),
+                                  _conv(4 * w, 4 * w), nn.AdaptiveAvgPool2d(1), nn.Flatten())
         self.cls = nn.Embedding(num_classes, embedding)
         self.geometry = nn.Sequential(nn.Linear(OPEN_FEATURES, 32), nn.ReLU(inplace=True))
         self.head = nn.Sequential(nn.Linear(4 * w + embedding + 32, 64), nn.ReLU(inplace=True), nn.Dropout(0.2),

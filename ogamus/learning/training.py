@@ -109,6 +109,7 @@ def _fit(model: nn.Module, train: Batch, val: Batch, loss_fn: LossFn, config: Tr
     history: list[dict[str, float]] = []
     started = time.perf_counter()
     steps_per_epoch = math.ceil(len(train[0]) / config.batch_size)
+    total_steps, step = config.epochs * steps_per_epoch, 0
     with tqdm(total=config.epochs * steps_per_epoch, disable=not config.progress, desc=desc, unit="batch") as bar:
         for epoch in range(config.epochs):
             model.train()
@@ -116,6 +117,9 @@ def _fit(model: nn.Module, train: Batch, val: Batch, loss_fn: LossFn, config: Tr
             for batch in _batches(train, config.batch_size, generator):
                 if augment is not None:
                     batch = augment(batch, generator)
+                for group in optimiser.param_groups:
+                    group["lr"] = _learning_rate(config, step, total_steps, warmup=steps_per_epoch)
+                step += 1
                 loss = loss_fn(model, batch)
                 optimiser.zero_grad()
                 loss.backward()  # type: ignore[no-untyped-call]

@@ -1,0 +1,97 @@
+"""The agent's executive checks one at a time: before a PickUp (a target seen far more often as another
+small thing at its place is looked at again, then given up on, not carried off as the wrong thing) and
+on arriving at an object that is not in view."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from types import SimpleNamespace
+from typing import Any
+
+from ogamus.agent.agent import SECOND_LOOKS_BEFORE_PICKUP, Agent, AgentConfig, _Episode, _pickup_doubt, _Routine
+from ogamus.core.types import Action, ActionKind, Atom, Belief, EpisodeSpec, ObjectBelief, Pose, SceneSpec
+from ogamus.planning import Goal, PlanStep, load_domain
+
+GOAL = "(exists (?o1 - cellphone ?o2 - bed) (on ?o1 ?o2))"
+
+
+def episode() -> _Episode:
+    spec = EpisodeSpec("pickup-check", "on", SceneSpec("bedroom", 1), GOAL, "on", (0.0, 0.0, 0.0), 0.0)
+    return _Episode(Agent(AgentConfig()), load_domain("on"), Goal.parse(GOAL), spec)
+
+
+def thing(oid: str, cls: str, sightings: int, bbox: tuple[int, int, int, int] | None,
+          position: tuple[float, float, float] = (1.0, 0.0, 0.5)) -> ObjectBelief:
+    return ObjectBelief(oid, cls, position, (0.1, 0.1, 0.05), sightings, 0.6, 0, 5, bbox=bbox,
+                        seen_now=bbox is not None)
+
+
+def belief(objects: Sequence[ObjectBelief], *atoms: Atom, step: int = 5) -> Belief:
+    return Belief(step=step, objects=tuple(objects), state=frozenset(atoms))
+
+
+PHONE = thing("cellphone_0", "cellphone", 3, (100, 120, 120, 130))
+CUP_THERE = thing("cup_0", "cup", 5, (102, 121, 121, 131), position=(1.03, 0.02, 0.5))  # 5 > 1.5 x 3
+
+
+def test_a_target_alone_at_its_place_is_picked_up() -> None:
+    # a table under it (not pickupable), another phone there, a cup seen often 20 cm away: no doubt
+    others = [thing("sidetable_0", "sidetable", 9, (60, 110, 180, 220), position=(1.0, 0.0, 0.45)),
+              thing("cellphone_1", "cellphone", 9, (101, 120, 121, 130)),
+              thing("cup_1", "cup", 9, (150, 100, 170, 130), position=(1.2, 0.0, 0.5))]
+    assert _pickup_doubt("cellphone_0", belief([PHONE, *others])) == ""
+    # not detected in this frame is no doubt by itself: small things up close often are not
+    assert _pickup_doubt("cellphone_0", belief([thing("cellphone_0", "cellphone", 3, None)])) == ""
+
+
+def test_a_target_seen_far_more_often_as_another_small_thing_is_in_doubt() -> None:
+    assert "also seen as cup_0" in _pickup_doubt("cellphone_0", belief([PHONE, CUP_THERE]))
+    unseen_cup = thing("cup_0", "cup", 5, None, position=(1.03, 0.02, 0.5))
+    assert "also seen as cup_0" in _pickup_doubt("cellphone_0", belief([PHONE, unseen_cup]))
+    as_often = thing("cup_0", "cup", 4, (102, 121, 121, 131), position=(1.03, 0.02, 0.5))
+    assert _pickup_doubt("cellphone_0", belief([PHONE, as_often])) == ""
+
+
+def pickup_routine(target: str) -> _Routine:
+    return _Routine("pickup", PlanStep("pickup", (target,)), "primitive", target_id=target,
+                    primitive=Action(ActionKind.PICK_UP, (1.0, 0.0, 0.5), target), faced=True)
+
+
+def observation(horizon: float = 30.0) -> Any:
+    return SimpleNamespace(pose=Pose(0.0, 0.0, 1.5, 0.0, horizon), step=5)
+
+
+def test_a_pickup_in_doubt_looks_again_then_gives_up_on_the_target() -> None:
+    check = episode()
+    routine = check.routine = pickup_routine("cellphone_0")
+    doubtful = belief([PHONE, CUP_THERE])
+    looks = [check._routine_action(routine, doubtful, observation(h)) for h in (0.0, 30.0)]
+    assert [a.kind if a else None for a in looks] == [ActionKind.LOOK_DOWN, ActionKind.LOOK_UP]
+    assert len(looks) == SECOND_LOOKS_BEFORE_PICKUP
+    assert check._routine_action(routine, doubtful, observation()) is None
+    assert check.routine is None and check.failed_objects["cellphone_0"] == 1
+    assert "also seen as cup_0" in check.plan_message
+
+
+def test_a_target_seen_as_itself_again_after_a_look_is_picked_up() -> None:
+    check = episode()
+    routine = check.routine = pickup_routine("cellphone_0")
+    first = check._routine_action(routine, belief([PHONE, CUP_THERE]), observation())
+    assert first is not None and first.kind is ActionKind.LOOK_UP
+    phone_again = thing("cellphone_0", "cellphone", 4, (100, 120, 120, 130))
+    action = check._routine_action(routine, belief([phone_again, CUP_THERE]), observation(0.0))
+    assert action is not None and action.kind is ActionKind.PICK_UP and action.object_id == "cellphone_0"
+
+
+def test_unseen_arrivals_count_once_a_step() -> None:
+    check = episode()
+    for _ in range(10):  # one step's retries: the re-planned approach ends at once, again and again
+        check._arrived("cellphone_0", belief([PHONE], step=7))
+    assert check.unseen_arrivals["cellphone_0"] == 1 and check.failed_objects["cellphone_0"] == 0
+    for step in range(8, 12):
+        check._arrived("cellphone_0", belief([PHONE], step=step))
+    assert check.failed_objects["cellphone_0"] == 1  # the fifth unseen arrival, on the fifth step
+    seen = (Atom("viewing", ("cellphone_0",)), Atom("close_to", ("cellphone_0",)))
+    check._arrived("cellphone_0", belief([PHONE], *seen, step=12))
+    assert check.unseen_arrivals["cellphone_0"] == 0
+
