@@ -110,15 +110,14 @@ def _fit(model: nn.Module, train: Batch, val: Batch, loss_fn: LossFn, config: Tr
     started = time.perf_counter()
     steps_per_epoch = math.ceil(len(train[0]) / config.batch_size)
     total_steps, step = config.epochs * steps_per_epoch, 0
-    with tqdm(total=config.epochs * steps_per_epoch, disable=not config.progress, desc=desc, unit="batch") as bar:
+    with tqdm(total=total_steps, disable=not config.progress, desc=desc, unit="batch") as bar:
         for epoch in range(config.epochs):
             model.train()
             total, count = 0.0, 0
             for batch in _batches(train, config.batch_size, generator):
                 if augment is not None:
                     batch = augment(batch, generator)
-                for group in optimiser.param_groups:
-                    group["lr"] = _learning_rate(config, step, total_steps, warmup=steps_per_epoch)
+                _set_learning_rate(optimiser, _learning_rate(config, step, total_steps, warmup=steps_per_epoch))
                 step += 1
                 loss = loss_fn(model, batch)
                 optimiser.zero_grad()
@@ -393,6 +392,11 @@ def _learning_rate(config: TrainConfig, step: int, total: int, warmup: int) -> f
     return config.lr * (0.02 + 0.98 * 0.5 * (1.0 + math.cos(math.pi * min(1.0, t))))
 
 
+def _set_learning_rate(optimiser: torch.optim.Optimizer, lr: float) -> None:
+    for group in optimiser.param_groups:
+        group["lr"] = lr
+
+
 def train_detector(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]:
     """Trains with flips, zoom windows and colour jitter, a warm-up + cosine learning rate, and keeps
     the epoch of best validation mAP@0.5; the default score threshold is chosen on validation by
@@ -425,8 +429,7 @@ def train_detector(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]
                                         windows[i:i + config.batch_size] if windows is not None else None)
                 if config.augment:
                     batch = (_jitter_colours(batch[0], generator), *batch[1:])
-                for group in optimiser.param_groups:
-                    group["lr"] = _learning_rate(config, step, total_steps, warmup=steps)
+                _set_learning_rate(optimiser, _learning_rate(config, step, total_steps, warmup=steps))
                 loss = _detector_loss(model, batch)
                 optimiser.zero_grad()
                 loss.backward()  # type: ignore[no-untyped-call]

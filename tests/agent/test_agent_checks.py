@@ -94,4 +94,3 @@ def test_unseen_arrivals_count_once_a_step() -> None:
     seen = (Atom("viewing", ("cellphone_0",)), Atom("close_to", ("cellphone_0",)))
     check._arrived("cellphone_0", belief([PHONE], *seen, step=12))
     assert check.unseen_arrivals["cellphone_0"] == 0
-
