@@ -63,7 +63,7 @@ SECOND_LOOKS_BEFORE_PICKUP = 2
 PICKUP_SAME_PLACE = 0.1  # metres between two symbols' positions taken for one thing
 PICKUP_OUTNUMBERED = 1.5  # another class's symbol there with more than this times the target's sightings
 VIEWPOINT_RADIUS = 0.3  # metres round a chosen standing point
-CLOSE_ENOUGH = 1.4  # metres from the camera to an approached object's box (close_to holds within 1.5)
+CLOSE_ENOUGH = 1.4  # metres from the camera to an approached object (close_to holds within 1.5 of its position)
 SMALL_OBJECT = 0.2  # metres: estimated footprint below which an object is approached to SMALL_APPROACH
 SMALL_APPROACH = 0.7
 PUT_CLEARANCE = 0.1  # metres between a Put's target point and the things already standing there
@@ -265,6 +265,7 @@ class _Episode:
         self.set_down_tried: set[str] = set()
         self.unseen_arrivals: Counter[str] = Counter()
         self.last_unseen_arrival: tuple[str, int] | None = None  # (object, step)
+        self.approach_ended: tuple[str, int] | None = None  # (object, step) a plan's approach ended in view
         self.put_to_check: tuple[str, str] | None = None  # (item, receptacle) of the plan's last Put
         self.put_misses: Counter[str] = Counter()  # Puts on a receptacle that landed on something else
         self.failed_from: dict[str, tuple[float, float]] = {}  # where the agent stood when it gave up on an object
@@ -474,6 +475,7 @@ class _Episode:
             finished, self.routine = current, None
             if finished.kind == "navigate" and finished.target_id is not None and finished.step is not None:
                 self._arrived(finished.target_id, belief)
+                self.approach_ended = (finished.target_id, belief.step)
             if finished.step is not None:
                 if self.plan and self.plan[0] == finished.step:
                     self.plan.pop(0)
@@ -613,12 +615,7 @@ class _Episode:
             target = None
         if target is None:
             return _Routine(label, step, "primitive")  # nothing to do in the world: effects are symbolic
-        # close_to is measured from the camera: a low thing needs a nearer stand than a thing at eye level
-        top = target.bounds[1][2] if target.bounds is not None else target.position[2]
-        below = max(0.0, self.camera_height - top)
-        radius = min(self.config.approach_distance, max(0.5, math.sqrt(max(0.0, CLOSE_ENOUGH**2 - below**2))))
-        if target.bounds is not None and max(np.subtract(target.bounds[1][:2], target.bounds[0][:2])) < SMALL_OBJECT:
-            radius = min(radius, SMALL_APPROACH)  # a pen a metre away covers too few pixels to be detected
+        radius = _approach_radius(target, self.camera_height, self.config.approach_distance)
         goal = NavigationGoal(target.position[0], target.position[1], radius, face=target.position)
         # after a failure, try from another side: what hid the object or kept it out of reach may not there
         viewpoint = self._other_viewpoint(target) if target.id in self.failed_from else None
@@ -626,9 +623,19 @@ class _Episode:
             goal = NavigationGoal(viewpoint[0], viewpoint[1], VIEWPOINT_RADIUS, face=target.position)
         primitive = _PRIMITIVES.get(_base_name(name))
         if primitive is not None:
+            # to Open or Close where the plan's approach to the object has just ended, with close_to and
+            # viewing, is near enough: a fresh approach to the estimate of a moment later, into a disk 0.5 m
+            # round a box on the floor, found no path and gave the box up. Only then: acting at once on a
+            # thing just seen from afar (two sightings, close_to already) closed "already closed" drawers
+            # taken for cabinets, and the exploration's openings at once cost `on` 4 of 120 episodes.
+            # PickUp and Put keep their approach: a Put from where the last one left the agent, beside a
+            # burner, found "no free space" there
+            near = {Atom("close_to", (target.id,)), Atom("viewing", (target.id,))}
+            there = (primitive in (ActionKind.OPEN, ActionKind.CLOSE) and viewpoint is None
+                     and self.approach_ended == (target.id, belief.step) and near <= belief.state)
             return _Routine(label, step, "primitive", goal=goal, target_id=target.id,
                             primitive=Action(primitive, target.position, target.id),  # aimed when used
-                            viewpoint=viewpoint is not None)
+                            viewpoint=viewpoint is not None, faced=there)
         return _Routine(label, step, "navigate", goal=goal, target_id=target.id, viewpoint=viewpoint is not None)
 
     def _other_viewpoint(self, target: ObjectBelief) -> tuple[float, float] | None:
@@ -705,6 +712,26 @@ _PRIMITIVES: dict[str, ActionKind] = {
     "open": ActionKind.OPEN,
     "close": ActionKind.CLOSE,
 }
+
+
+def _approach_radius(target: ObjectBelief, camera_height: float, limit: float) -> float:
+    """How near (horizontally, at most ``limit``) the agent must stand to ``target`` for ``close_to``.
+
+    close_to is measured from the camera to the object's position (on its seen surface, below its top): a
+    low thing needs a nearer stand than a thing at eye level. An openable is reckoned from its position:
+    from its box top, an open box on the floor (top 0.28 m, position 0.11 m) was approached to 1.55 m,
+    "arrived at" and never close_to, until it was given up (14 of the 26 close failures of session 8).
+    Other things keep the box top: the position rule for them too cost `on` 4-6 of 120 episodes (sessions
+    7 and 8). Never nearer than 0.5 m (the agent would stand in the furniture), except for a small thing,
+    which a metre away covers too few pixels to be detected."""
+    reference = target.position[2]
+    if target.cls not in OPENABLE and target.bounds is not None:
+        reference = target.bounds[1][2]
+    below = max(0.0, camera_height - reference)
+    radius = min(limit, max(0.5, math.sqrt(max(0.0, CLOSE_ENOUGH**2 - below**2))))
+    if target.bounds is not None and max(np.subtract(target.bounds[1][:2], target.bounds[0][:2])) < SMALL_OBJECT:
+        radius = min(radius, SMALL_APPROACH)
+    return radius
 
 
 def _pickup_doubt(target_id: str, belief: Belief) -> str:

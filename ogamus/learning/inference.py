@@ -6,7 +6,8 @@ Built by the factories in ``ogamus.learning.plugins``, which import this module 
   from the relation MLP for every (item, receptacle) pair seen now (items: ``RELATION_ITEMS``), and
   ``close_to``/``viewing`` from the ``geometric`` predictor. With ``one_support`` (default) each item keeps
   one support, as in ``geometric``: its candidates are ranked and scaled by the chance that none ranked above holds.
-* ``LearnedDetector``: the CenterNet-style model on the frame resized to 224 x 224.
+* ``LearnedDetector``: the CenterNet-style model on the frame resized to 224 x 224, and again at half size
+  for the things that fill the frame (boxes of half its side or more).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from ogamus.core.classes import CLASSES, CONTAINER, OPENABLE, RECEPTACLE
 from ogamus.core.errors import ConfigError
 from ogamus.core.types import Atom, Belief, Detection, ObjectBelief, Observation
 from ogamus.learning.features import RELATION_ITEMS, open_crop, open_features, relation_features
-from ogamus.learning.models import DETECTOR_INPUT, DETECTOR_NMS_IOU, decode_detections
+from ogamus.learning.models import DETECTOR_INPUT, DETECTOR_NMS_IOU, HALF_SCALE_MIN_SIDE, detect_batch
 from ogamus.perception.detectors import detection_sort_key
 
 CLASS_INDEX = {c: i for i, c in enumerate(CLASSES)}
@@ -106,15 +107,18 @@ class LearnedDetector:
     requires_ground_truth = False
 
     def __init__(self, model: nn.Module, score_threshold: float = 0.3, max_detections: int = 50,
-                 nms_iou: float = DETECTOR_NMS_IOU) -> None:
+                 nms_iou: float = DETECTOR_NMS_IOU, half_scale_min_side: int = HALF_SCALE_MIN_SIDE) -> None:
         _check_probability("score_threshold", score_threshold)
         _check_probability("nms_iou", nms_iou)
         if max_detections < 1:
             raise ConfigError(f"max_detections must be >= 1, got {max_detections}")
+        if not 0 <= half_scale_min_side <= DETECTOR_INPUT:
+            raise ConfigError(f"half_scale_min_side must be in [0, {DETECTOR_INPUT}] pixels, got {half_scale_min_side}")
         self.model = model
         self.score_threshold = score_threshold
         self.max_detections = max_detections
         self.nms_iou = nms_iou
+        self.half_scale_min_side = half_scale_min_side
 
     @torch.no_grad()
     def detect(self, observation: Observation) -> list[Detection]:
@@ -125,11 +129,12 @@ class LearnedDetector:
             cols = np.clip(((np.arange(DETECTOR_INPUT) + 0.5) * w / DETECTOR_INPUT).astype(int), 0, w - 1)
             image = image[rows[:, None], cols[None, :]]
         x = torch.from_numpy(np.ascontiguousarray(image.transpose(2, 0, 1))).float()[None] / 255.0
-        heat, box = self.model(x)
+        boxes = detect_batch(self.model, x, self.score_threshold, self.max_detections, self.nms_iou,
+                             self.half_scale_min_side)[0]
         found = []
-        for cls, score, (x0, y0, x1, y1) in decode_detections(heat[0], box[0], self.score_threshold,
-                                                              self.max_detections, w / DETECTOR_INPUT,
-                                                              h / DETECTOR_INPUT, self.nms_iou):
+        sx, sy = w / DETECTOR_INPUT, h / DETECTOR_INPUT
+        for cls, score, (x0, y0, x1, y1) in boxes:
+            x0, y0, x1, y1 = x0 * sx, y0 * sy, x1 * sx, y1 * sy
             bx0, by0 = min(max(0, round(x0)), w - 1), min(max(0, round(y0)), h - 1)
             bx1, by1 = max(min(w, round(x1)), bx0 + 1), max(min(h, round(y1)), by0 + 1)
             found.append(Detection(CLASSES[cls], float(min(1.0, max(0.0, score))), (bx0, by0, bx1, by1)))
@@ -156,9 +161,11 @@ def make_predictor(open_weights: str, on_weights: str, report_floor: float = 0.0
 
 
 def make_detector(weights: str, score_threshold: float | None = None, max_detections: int = 50,
-                  threads: int = 1, nms_iou: float | None = None) -> LearnedDetector:
+                  threads: int = 1, nms_iou: float | None = None,
+                  half_scale_min_side: int | None = None) -> LearnedDetector:
     """``score_threshold`` None: the checkpoint's own (chosen on validation when trained), else 0.3.
-    ``nms_iou`` None: the one its threshold was chosen with (1.0, no suppression, for older checkpoints)."""
+    ``nms_iou`` None: the one its threshold was chosen with (1.0, no suppression, for older checkpoints).
+    ``half_scale_min_side`` None: the one its threshold was chosen with (0, one pass, for older checkpoints)."""
     from ogamus.learning.checkpoints import load_checkpoint
 
     use_threads(threads)
@@ -167,4 +174,6 @@ def make_detector(weights: str, score_threshold: float | None = None, max_detect
         score_threshold = float(meta.get("score_threshold", 0.3))
     if nms_iou is None:
         nms_iou = float(meta.get("nms_iou", 1.0))
-    return LearnedDetector(model, score_threshold, max_detections, nms_iou)
+    if half_scale_min_side is None:
+        half_scale_min_side = int(meta.get("half_scale_min_side", 0))
+    return LearnedDetector(model, score_threshold, max_detections, nms_iou, half_scale_min_side)

@@ -21,6 +21,12 @@ DETECTOR_STRIDE = 4
 # of two boxes of one class overlapping more than this, the lower-scoring goes: two heatmap peaks on one
 # object (a long sofa, a table seen at a slant) are one detection; 0.5 as in Faster R-CNN's per-class NMS
 DETECTOR_NMS_IOU = 0.5
+# a second pass on the frame at half size adds the boxes at least this long (pixels of the 224 input): the
+# backbone sees too little of a thing that fills the frame (an open fridge from a metre was detected in 12 %
+# of such frames); at half size it looks like the same thing seen from further away
+HALF_SCALE_MIN_SIDE = 112
+
+Scored = tuple[int, float, tuple[float, float, float, float]]  # class index, score, (x0, y0, x1, y1)
 
 
 def _conv(cin: int, cout: int, stride: int = 1) -> nn.Sequential:
@@ -106,9 +112,36 @@ def build(kind: str, arch: dict[str, Any]) -> nn.Module:
     return MODELS[kind](**arch)
 
 
+@torch.no_grad()
+def detect_batch(model: nn.Module, images: torch.Tensor, score_threshold: float, max_detections: int,
+                 nms_iou: float = DETECTOR_NMS_IOU, half_scale_min_side: int = HALF_SCALE_MIN_SIDE,
+                 ) -> list[list[Scored]]:
+    """Per image of a N x 3 x 224 x 224 batch in [0, 1], its decoded boxes in input pixels: the frame's, and
+    with ``half_scale_min_side`` (> 0) those of the frame at half size that are at least that long, both
+    through one same-class suppression (``nms_iou``). Inference and the threshold choice both decode so."""
+    heat, box = model(images)
+    found = [decode_detections(heat[j], box[j], score_threshold, max_detections, 1.0, 1.0, nms_iou)
+             for j in range(len(images))]
+    if half_scale_min_side:
+        heat, box = model(F.avg_pool2d(images, 2))
+        for j in range(len(images)):
+            big = [d for d in decode_detections(heat[j], box[j], score_threshold, max_detections, 2.0, 2.0, nms_iou)
+                   if max(d[2][2] - d[2][0], d[2][3] - d[2][1]) >= half_scale_min_side]
+            found[j] = same_class_suppressed(found[j] + big, nms_iou)[:max_detections]
+    return found
+
+
+def same_class_suppressed(boxes: list[Scored], nms_iou: float) -> list[Scored]:
+    """By decreasing score (stable), each box unless one of its class kept already overlaps it by IoU > ``nms_iou``."""
+    kept: list[Scored] = []
+    for cls, score, found in sorted(boxes, key=lambda d: -d[1]):
+        if all(c != cls or box_iou(found, other) <= nms_iou for c, _, other in kept):
+            kept.append((cls, score, found))
+    return kept
+
+
 def decode_detections(heatmap: torch.Tensor, box: torch.Tensor, score_threshold: float, max_detections: int,
-                      scale_x: float, scale_y: float, nms_iou: float = DETECTOR_NMS_IOU,
-                      ) -> list[tuple[int, float, tuple[float, float, float, float]]]:
+                      scale_x: float, scale_y: float, nms_iou: float = DETECTOR_NMS_IOU) -> list[Scored]:
     """One image's ``(class index, score, (x0, y0, x1, y1))`` in input pixels times ``scale``, by decreasing
     score; heatmap C x H x W. Of same-class boxes overlapping by IoU above ``nms_iou`` only the best stays
     (1.0: none is dropped)."""
@@ -118,7 +151,7 @@ def decode_detections(heatmap: torch.Tensor, box: torch.Tensor, score_threshold:
     k = min(max_detections, flat.numel())
     values, indices = torch.topk(flat, k)
     _, h, w = scores.shape
-    out: list[tuple[int, float, tuple[float, float, float, float]]] = []
+    out: list[Scored] = []
     for value, index in zip(values.tolist(), indices.tolist(), strict=True):
         if value < score_threshold:
             break
@@ -127,10 +160,10 @@ def decode_detections(heatmap: torch.Tensor, box: torch.Tensor, score_threshold:
         log_w, log_h, dx, dy = box[:, row, col].tolist()
         cx, cy = (col + dx) * DETECTOR_STRIDE, (row + dy) * DETECTOR_STRIDE
         bw, bh = _exp(log_w) * DETECTOR_STRIDE, _exp(log_h) * DETECTOR_STRIDE
-        found = ((cx - bw / 2) * scale_x, (cy - bh / 2) * scale_y, (cx + bw / 2) * scale_x, (cy + bh / 2) * scale_y)
-        if all(c != cls or box_iou(found, kept) <= nms_iou for c, _, kept in out):
-            out.append((cls, value, found))
-    return out
+        half_w, half_h = bw / 2, bh / 2
+        out.append((cls, value, ((cx - half_w) * scale_x, (cy - half_h) * scale_y,
+                                 (cx + half_w) * scale_x, (cy + half_h) * scale_y)))
+    return same_class_suppressed(out, nms_iou)
 
 
 def _exp(v: float) -> float:

@@ -34,13 +34,17 @@ def learned_predictor(open_weights: str | None = None, on_weights: str | None = 
 
 
 def learned_detector(weights: str | None = None, score_threshold: float | None = None,
-                     max_detections: int = 50, threads: int = 1, nms_iou: float | None = None) -> LearnedDetector:
+                     max_detections: int = 50, threads: int = 1, nms_iou: float | None = None,
+                     half_scale_min_side: int | None = None) -> LearnedDetector:
     """The CenterNet-style detector trained by ``ogamus train detector``; the default ``score_threshold``
     is the checkpoint's, chosen on validation by the training, with the same-class suppression it was chosen
-    with (``nms_iou``). ``threads``: torch's, for the process."""
+    with (``nms_iou``). ``half_scale_min_side``: a second pass on the frame at half size adds its boxes at
+    least this long (pixels of the 224 input; None: the one its threshold was chosen with, 0: one pass).
+    ``threads``: torch's, for the process."""
     from ogamus.learning.inference import make_detector
 
-    return make_detector(weights or default_weights("detector"), score_threshold, max_detections, threads, nms_iou)
+    return make_detector(weights or default_weights("detector"), score_threshold, max_detections, threads, nms_iou,
+                         half_scale_min_side)
 
 
 def predictor_weights(open_weights: str | None = None, on_weights: str | None = None, **_: Any) -> list[Path]:

@@ -31,9 +31,11 @@ from ogamus.learning.models import (
     DETECTOR_INPUT,
     DETECTOR_NMS_IOU,
     DETECTOR_STRIDE,
+    HALF_SCALE_MIN_SIDE,
     CenterNetDetector,
     OpenClassifier,
     RelationMLP,
+    detect_batch,
 )
 from ogamus.perception.metrics import RankedHits
 
@@ -473,7 +475,7 @@ def _save_detector(out: Path, model: nn.Module, data: Path, config: TrainConfig,
            "epochs_run": len(history), "history": history, "train_seconds": round(time.perf_counter() - started, 2)}
     threshold = operating_threshold(scores, config.operating_precision)
     metrics = {"detector": {**scores["at"][threshold], "score_threshold": threshold, "map50": scores["map50"]}}
-    extra = {"score_threshold": threshold, "nms_iou": DETECTOR_NMS_IOU,
+    extra = {"score_threshold": threshold, "nms_iou": DETECTOR_NMS_IOU, "half_scale_min_side": HALF_SCALE_MIN_SIDE,
              "val_curve": {str(t): v for t, v in scores["at"].items()}}
     return _finish(out, "detector", model, data, config, fit, metrics, n_train, n_val, extra)
 
@@ -507,19 +509,16 @@ def _decoded_frames(
     model: nn.Module, a: dict[str, NDArray[Any]], floor: float, max_detections: int
 ) -> Iterator[tuple[list[tuple[str, float, tuple[int, ...]]], list[tuple[str, tuple[Any, ...]]]]]:
     """Per frame of an array set: the model's decoded detections (class, score, box) and the GT boxes."""
-    from ogamus.learning.models import decode_detections
-
     model.eval()
     for start in range(0, len(a["images"]), 32):
         images = a["images"][start:start + 32]
         x = torch.from_numpy(np.ascontiguousarray(images.transpose(0, 3, 1, 2))).float() / 255.0
-        heat, box = model(x)
+        decoded = detect_batch(model, x, floor, max_detections)  # as the detector plug-in decodes
         for j in range(len(images)):
             sel = a["frame"] == start + j
             truth = [(CLASSES[c], tuple(b)) for c, b in zip(a["labels"][sel].tolist(), a["boxes"][sel].tolist(),
                                                               strict=True)]
-            found = [(CLASSES[c], s, tuple(round(v) for v in xyxy))
-                     for c, s, xyxy in decode_detections(heat[j], box[j], floor, max_detections, 1.0, 1.0)]
+            found = [(CLASSES[c], s, tuple(round(v) for v in xyxy)) for c, s, xyxy in decoded[j]]
             yield found, truth
 
 

@@ -94,3 +94,39 @@ def test_unseen_arrivals_count_once_a_step() -> None:
     seen = (Atom("viewing", ("cellphone_0",)), Atom("close_to", ("cellphone_0",)))
     check._arrived("cellphone_0", belief([PHONE], *seen, step=12))
     assert check.unseen_arrivals["cellphone_0"] == 0
+
+
+BOX = ObjectBelief("box_0", "box", (0.6, 0.0, 0.15), (0.4, 0.4, 0.3), 9, 0.9, 0, 5, bbox=(90, 150, 140, 200),
+                   seen_now=True, bounds=((0.4, -0.2, 0.0), (0.8, 0.2, 0.3)))
+NEAR_BOX = (Atom("close_to", ("box_0",)), Atom("viewing", ("box_0",)))
+
+
+def test_a_close_where_the_plans_approach_just_ended_acts_at_once_but_a_put_approaches_again() -> None:
+    """The plan's approach ended with close_to and viewing: a Close there needs no new approach (one to the
+    estimate of a moment later, into a disk 0.5 m round a box on the floor, found no path), a Put does."""
+    check = episode()
+    near = belief([BOX], *NEAR_BOX)
+    check.approach_ended = ("box_0", near.step)
+    close = check._compile(PlanStep("close", ("box_0",)), near)
+    assert close.faced and close.primitive is not None and close.primitive.kind is ActionKind.CLOSE
+    assert not check._compile(PlanStep("close", ("box_0",)), belief([BOX], NEAR_BOX[1])).faced  # not close_to
+    assert not check._compile(PlanStep("put_on", ("cellphone_0", "box_0")), near).faced
+
+
+def test_a_close_of_a_thing_only_seen_from_where_the_agent_stands_approaches_first() -> None:
+    """close_to and viewing at first sight, with no approach of the plan ending there: acting at once on a
+    thing seen twice closed drawers taken for cabinets ("already closed"), and the agent stopped."""
+    check = episode()
+    near = belief([BOX], *NEAR_BOX)
+    assert not check._compile(PlanStep("close", ("box_0",)), near).faced
+    check.approach_ended = ("box_0", near.step - 1)  # an approach of an earlier step
+    assert not check._compile(PlanStep("close", ("box_0",)), near).faced
+
+
+def test_an_exploration_opening_approaches_afresh_even_where_close_to_and_viewing_hold() -> None:
+    """Opening furniture to look inside while the goal's cellphone is missing is exploration: measured,
+    acting at once there (from nearer) cost the `on` task episodes, so it keeps its approach."""
+    check = episode()
+    routine = check._receptacle_to_inspect(belief([BOX], *NEAR_BOX), observation())
+    assert routine is not None and routine.step is None and routine.target_id == "box_0"
+    assert routine.primitive is not None and routine.primitive.kind is ActionKind.OPEN and not routine.faced

@@ -109,19 +109,54 @@ def test_decoding_keeps_one_box_of_a_class_per_place() -> None:
     assert DETECTOR_NMS_IOU == 0.5
 
 
-def test_the_detector_suppresses_as_its_threshold_was_chosen(weights: dict[str, Path], dataset: Path,
-                                                             tmp_path: Path) -> None:
+class _ScaleDependentModel(torch.nn.Module):
+    """A detector stand-in: on the full 224 frame one 40-px box of class 1 at (80, 80); on the half-size
+    frame one 64-px box of class 2 (128 px back at full size) and one 20-px box of class 1."""
+
+    def forward(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        side = images.shape[-1] // 4
+        heat, box = torch.full((len(images), 3, side, side), -10.0), torch.zeros((len(images), 4, side, side))
+        if side == 56:
+            heat[:, 1, 20, 20], box[:, :2, 20, 20] = 2.0, math.log(10.0)
+        else:
+            heat[:, 2, 14, 14], box[:, :2, 14, 14] = 1.0, math.log(16.0)
+            heat[:, 1, 5, 5], box[:, :2, 5, 5] = 1.0, math.log(5.0)
+        return heat, box
+
+
+def test_a_second_pass_at_half_size_adds_only_the_big_boxes() -> None:
+    from ogamus.learning.models import HALF_SCALE_MIN_SIDE, decode_detections, detect_batch
+
+    model, images = _ScaleDependentModel(), torch.zeros((2, 3, 224, 224))
+    one_pass = detect_batch(model, images, 0.3, 10, half_scale_min_side=0)
+    heat, box = model(images)
+    assert one_pass[0] == decode_detections(heat[0], box[0], 0.3, 10, 1.0, 1.0)
+    assert [c for c, _, _ in one_pass[1]] == [1]
+    both = detect_batch(model, images, 0.3, 10)
+    assert HALF_SCALE_MIN_SIDE == 112 and len(both) == 2
+    assert [(c, round(s, 2)) for c, s, _ in both[0]] == [(1, 0.88), (2, 0.73)]  # the 40-px half-size box stays out
+    assert both[0][1][2] == pytest.approx((48.0, 48.0, 176.0, 176.0))  # in full-size pixels
+    assert len(detect_batch(model, images, 0.3, 10, half_scale_min_side=30)[0]) == 3
+
+
+def test_the_detector_suppresses_and_decodes_as_its_threshold_was_chosen(weights: dict[str, Path], dataset: Path,
+                                                                         tmp_path: Path) -> None:
     meta = train("detector", dataset, tmp_path / "d.pt", TrainConfig(epochs=0, progress=False,
                                                                       init=str(weights["detector"])))
-    assert meta["nms_iou"] == 0.5
-    assert DETECTORS.create("learned", weights=str(tmp_path / "d.pt")).nms_iou == 0.5  # type: ignore[attr-defined]
+    assert meta["nms_iou"] == 0.5 and meta["half_scale_min_side"] == 112
+    chosen = DETECTORS.create("learned", weights=str(tmp_path / "d.pt"))
+    assert chosen.nms_iou == 0.5 and chosen.half_scale_min_side == 112  # type: ignore[attr-defined]
     model, _ = load_checkpoint(tmp_path / "d.pt", "detector")
-    kept = {k: v for k, v in meta.items() if k not in ("format", "kind", "classes", "input", "arch", "nms_iou")}
-    save_checkpoint(tmp_path / "old.pt", "detector", model, kept)  # from before the suppression
+    kept = {k: v for k, v in meta.items()
+            if k not in ("format", "kind", "classes", "input", "arch", "nms_iou", "half_scale_min_side")}
+    save_checkpoint(tmp_path / "old.pt", "detector", model, kept)  # from before the suppression and second pass
     older = DETECTORS.create("learned", weights=str(tmp_path / "old.pt"))
-    assert older.nms_iou == 1.0  # type: ignore[attr-defined]  # its threshold was chosen without it
+    assert older.nms_iou == 1.0  # type: ignore[attr-defined]  # its threshold was chosen without them
+    assert older.half_scale_min_side == 0  # type: ignore[attr-defined]
     with pytest.raises(ConfigError, match="nms_iou"):
         DETECTORS.create("learned", weights=str(tmp_path / "d.pt"), nms_iou=1.5)
+    with pytest.raises(ConfigError, match="half_scale_min_side"):
+        DETECTORS.create("learned", weights=str(tmp_path / "d.pt"), half_scale_min_side=300)
 
 
 class TestLearnedDetectorContract(DetectorContract):
