@@ -597,13 +597,15 @@ class _Episode:
             return None
         nearest = min(candidates, key=lambda o: math.dist(o.position[:2], (pose.x, pose.y)))
         self.inspected.add(nearest.id)
-        routine = self._compile(PlanStep("open" if closed(nearest) else "inspect", (nearest.id,)), belief)
+        routine = self._compile(PlanStep("open" if closed(nearest) else "inspect", (nearest.id,)), belief,
+                                exploring=True)
         routine.step = None  # exploration, not part of a plan
         routine.label = f"explore: inspect {nearest.id}"
         return routine
 
-    def _compile(self, step: PlanStep, belief: Belief) -> _Routine:
-        """Abstract action -> low-level routine. The last argument names the object acted on."""
+    def _compile(self, step: PlanStep, belief: Belief, exploring: bool = False) -> _Routine:
+        """Abstract action -> low-level routine. The last argument names the object acted on; ``exploring``:
+        furniture looked at (or into) for a missing goal object, not a step of the plan."""
         name = step.name
         label = str(step)
         if name == "stop":
@@ -615,7 +617,7 @@ class _Episode:
             target = None
         if target is None:
             return _Routine(label, step, "primitive")  # nothing to do in the world: effects are symbolic
-        radius = _approach_radius(target, self.camera_height, self.config.approach_distance)
+        radius = _approach_radius(target, self.camera_height, self.config.approach_distance, exploring)
         goal = NavigationGoal(target.position[0], target.position[1], radius, face=target.position)
         # after a failure, try from another side: what hid the object or kept it out of reach may not there
         viewpoint = self._other_viewpoint(target) if target.id in self.failed_from else None
@@ -714,18 +716,19 @@ _PRIMITIVES: dict[str, ActionKind] = {
 }
 
 
-def _approach_radius(target: ObjectBelief, camera_height: float, limit: float) -> float:
+def _approach_radius(target: ObjectBelief, camera_height: float, limit: float, exploring: bool = False) -> float:
     """How near (horizontally, at most ``limit``) the agent must stand to ``target`` for ``close_to``.
 
     close_to is measured from the camera to the object's position (on its seen surface, below its top): a
     low thing needs a nearer stand than a thing at eye level. An openable is reckoned from its position:
     from its box top, an open box on the floor (top 0.28 m, position 0.11 m) was approached to 1.55 m,
     "arrived at" and never close_to, until it was given up (14 of the 26 close failures of session 8).
-    Other things keep the box top: the position rule for them too cost `on` 4-6 of 120 episodes (sessions
-    7 and 8). Never nearer than 0.5 m (the agent would stand in the furniture), except for a small thing,
+    Other things, and furniture inspected while exploring, keep the box top: the position rule for them
+    too cost `on` 4-6 of 120 episodes (sessions 7 and 8) and, for the inspections, objnav 4 (session 9).
+    Never nearer than 0.5 m (the agent would stand in the furniture), except for a small thing,
     which a metre away covers too few pixels to be detected."""
     reference = target.position[2]
-    if target.cls not in OPENABLE and target.bounds is not None:
+    if (exploring or target.cls not in OPENABLE) and target.bounds is not None:
         reference = target.bounds[1][2]
     below = max(0.0, camera_height - reference)
     radius = min(limit, max(0.5, math.sqrt(max(0.0, CLOSE_ENOUGH**2 - below**2))))

@@ -55,3 +55,5 @@ def test_the_approach_radius_puts_the_camera_within_close_to_of_an_openables_pos
                          bounds=((0.6, -0.25, 0.0), (1.4, 0.25, 0.45)))
     # not an openable: reckoned from its top, as before (the position rule for these cost `on` episodes)
     assert _approach_radius(table, 1.5, 1.0) == pytest.approx(math.sqrt(1.4**2 - (1.5 - 0.45) ** 2))
+    # furniture inspected while exploring keeps the box-top rule too, openable or not
+    assert _approach_radius(box, 1.5, 1.0, exploring=True) == pytest.approx(top_reckoned)

@@ -8,7 +8,15 @@ from collections.abc import Sequence
 from types import SimpleNamespace
 from typing import Any
 
-from ogamus.agent.agent import SECOND_LOOKS_BEFORE_PICKUP, Agent, AgentConfig, _Episode, _pickup_doubt, _Routine
+from ogamus.agent.agent import (
+    SECOND_LOOKS_BEFORE_PICKUP,
+    Agent,
+    AgentConfig,
+    _approach_radius,
+    _Episode,
+    _pickup_doubt,
+    _Routine,
+)
 from ogamus.core.types import Action, ActionKind, Atom, Belief, EpisodeSpec, ObjectBelief, Pose, SceneSpec
 from ogamus.planning import Goal, PlanStep, load_domain
 
@@ -130,3 +138,7 @@ def test_an_exploration_opening_approaches_afresh_even_where_close_to_and_viewin
     routine = check._receptacle_to_inspect(belief([BOX], *NEAR_BOX), observation())
     assert routine is not None and routine.step is None and routine.target_id == "box_0"
     assert routine.primitive is not None and routine.primitive.kind is ActionKind.OPEN and not routine.faced
+    limit = check.config.approach_distance  # and from as far as the box top allows, as before session 9
+    assert routine.goal is not None
+    assert routine.goal.radius == _approach_radius(BOX, check.camera_height, limit, exploring=True)
+    assert routine.goal.radius > _approach_radius(BOX, check.camera_height, limit)
