@@ -629,7 +629,8 @@ class _Episode:
             # viewing, is near enough: a fresh approach to the estimate of a moment later, into a disk 0.5 m
             # round a box on the floor, found no path and gave the box up. Only then: acting at once on a
             # thing just seen from afar (two sightings, close_to already) closed "already closed" drawers
-            # taken for cabinets, and the exploration's openings at once cost `on` 4 of 120 episodes.
+            # taken for cabinets, and opening at once in the exploration's inspections measured worse for
+            # `on` (54 against 56 of 120).
             # PickUp and Put keep their approach: a Put from where the last one left the agent, beside a
             # burner, found "no free space" there
             near = {Atom("close_to", (target.id,)), Atom("viewing", (target.id,))}
@@ -720,9 +721,10 @@ def _approach_radius(target: ObjectBelief, camera_height: float, limit: float, e
     """How near (horizontally, at most ``limit``) the agent must stand to ``target`` for ``close_to``.
 
     close_to is measured from the camera to the object's position (on its seen surface, below its top): a
-    low thing needs a nearer stand than a thing at eye level. An openable is reckoned from its position:
-    from its box top, an open box on the floor (top 0.28 m, position 0.11 m) was approached to 1.55 m,
-    "arrived at" and never close_to, until it was given up (14 of the 26 close failures of session 8).
+    low thing needs a nearer stand than a thing at eye level. An openable the plan acts on is reckoned from
+    its position: from its box top, an open box on the floor (top 0.28 m, position 0.11 m) was approached
+    to 1.55 m, "arrived at" and never close_to, until it was given up (14 of the 26 close failures of
+    session 8).
     Other things, and furniture inspected while exploring, keep the box top: the position rule for them
     too cost `on` 4-6 of 120 episodes (sessions 7 and 8) and, for the inspections, objnav 4 (session 9).
     Never nearer than 0.5 m (the agent would stand in the furniture), except for a small thing,
