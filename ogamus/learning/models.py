@@ -22,8 +22,8 @@ DETECTOR_STRIDE = 4
 # object (a long sofa, a table seen at a slant) are one detection; 0.5 as in Faster R-CNN's per-class NMS
 DETECTOR_NMS_IOU = 0.5
 # a second pass on the frame at half size adds the boxes at least this long (pixels of the 224 input): the
-# backbone sees too little of a thing that fills the frame (an open fridge from a metre was detected in 12 %
-# of such frames); at half size it looks like the same thing seen from further away
+# backbone sees too little of a thing that fills the frame (an open fridge filling over a quarter of it was
+# found in 26 of 349 such frames); at half size it looks like the same thing seen from further away
 HALF_SCALE_MIN_SIDE = 112
 
 Scored = tuple[int, float, tuple[float, float, float, float]]  # class index, score, (x0, y0, x1, y1)

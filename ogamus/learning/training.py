@@ -250,14 +250,18 @@ def relation_probabilities(model: nn.Module, features: torch.Tensor, item: torch
     return torch.softmax(model(features, item, receptacle), dim=1)
 
 
+def normalise_features(model: nn.Module, features: torch.Tensor) -> None:
+    """Set the relation MLP's input normalisation to the mean and spread of ``features`` (N x F)."""
+    model.mean.copy_(features.mean(0))  # type: ignore[operator]
+    model.std.copy_(features.std(0).clamp_min(1e-3))  # type: ignore[operator]
+
+
 def train_relation(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]:
     generator = _seed_everything(config)
     train, val = _relation_tensors(data / "train", "train"), _relation_tensors(data / "val", "val")
     model, resumed = _initial_model("on", config, lambda: RelationMLP(len(CLASSES), hidden=8 * config.width))
     if not resumed:  # a fine-tuned model keeps the feature normalisation its weights were learned under
-        features = train[0]
-        model.mean.copy_(features.mean(0))  # type: ignore[operator]
-        model.std.copy_(features.std(0).clamp_min(1e-3))  # type: ignore[operator]
+        normalise_features(model, train[0])
     counts = torch.bincount(train[3], minlength=3).float().clamp_min(1.0)
     weight = (counts.sum() / counts).sqrt()
     weight = weight / weight.mean()

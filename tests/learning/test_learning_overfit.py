@@ -1,5 +1,5 @@
 """The open classifier and the relation MLP can learn: on a tiny dataset (validated on itself) the training
-loss falls and the kept (averaged) weights classify every training sample right."""
+loss falls and the kept (best-epoch) weights classify every training sample right."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from torch.nn import functional as F
 
 from ogamus.core.classes import CLASSES
 from ogamus.learning.models import OpenClassifier, RelationMLP
-from ogamus.learning.training import Batch, TrainConfig, _fit, _open_tensors, _relation_tensors
+from ogamus.learning.training import Batch, TrainConfig, _fit, _open_tensors, _relation_tensors, normalise_features
 
 MEMORISE = TrainConfig(epochs=40, seed=0, batch_size=8, lr=3e-3, weight_decay=0.0, patience=40, progress=False)
 
@@ -44,8 +44,7 @@ def test_the_relation_mlp_memorises_a_tiny_dataset(dataset: Path) -> None:
     features, item, receptacle, labels = data
     assert len(set(labels.tolist())) >= 2, "the fixture must hold pairs of more than one relation"
     model = RelationMLP(len(CLASSES), hidden=64)
-    model.mean.copy_(features.mean(0))  # type: ignore[operator]
-    model.std.copy_(features.std(0).clamp_min(1e-3))  # type: ignore[operator]
+    normalise_features(model, features)
 
     def loss_fn(m: nn.Module, batch: Batch) -> torch.Tensor:
         return F.cross_entropy(m(*batch[:3]), batch[3])
