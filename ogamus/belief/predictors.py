@@ -23,7 +23,7 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Protocol, runtime_checkable
 
-from ogamus.belief.spatial import Bounds, bounds_of, distance_to_bounds
+from ogamus.belief.spatial import Bounds, bounds_of, depth_points, distance_to_bounds, share_inside
 from ogamus.belief.vocabulary import (
     CLOSE_TO,
     HAND_FREE,
@@ -157,13 +157,22 @@ class GroundTruthPredictor:
         return out
 
 
+DEPTH_VIEW_STRIDE = 2  # every other row and column: a quarter of the pixels decide a share as well
+DEPTH_VIEW_MARGIN = 0.05  # metres round an estimated box for its depth points
+FLOOR_BAND = 0.05  # metres: depth points lower than this are floor
+
+
 @PREDICTORS.register("geometric")
 class GeometricPredictor:
     """Predicates from geometry alone (no learning, no privileged data except for ``open``).
 
     * ``close_to o``: 1 when the camera (``observation.pose``) is within ``close_distance`` (1.5 m) of
       the object's estimated position, else absent (false).
-    * ``viewing o``: 1 when the object is detected in this frame (``seen_now``).
+    * ``viewing o``: 1 when the object is detected in this frame (``seen_now``), or, for a large (not
+      pickupable) object seen at least ``depth_view_sightings`` times and close_to, when at least
+      ``depth_view_share`` of the frame's depth points (floor left out) lie in its estimated box: a
+      detector misses furniture that fills the view at arm's length (a desk covering a fifth of the
+      frame, undetected for 30 steps while the agent stood at it with the laptop to put there). 0: off.
     * ``on a r`` (``a`` pickupable, ``r`` a receptacle): the bottom of ``a``'s box at the top of
       ``r``'s, times ``a``'s x, y inside ``r``'s footprint (Gaussian in the distance outside it,
       ``footprint_tolerance``). The height term is 1 when ``a``'s bottom lies from ``support_sink``
@@ -188,6 +197,7 @@ class GeometricPredictor:
     def __init__(
         self, close_distance: float = 1.5, support_tolerance: float = 0.06, support_sink: float = 0.12,
         footprint_tolerance: float = 0.05, report_floor: float = 0.05, match_distance: float = 0.5,
+        depth_view_share: float = 0.1, depth_view_sightings: int = 3,
     ) -> None:
         if not close_distance > 0.0:
             raise ConfigError(f"close_distance must be > 0, got {close_distance}")
@@ -199,6 +209,12 @@ class GeometricPredictor:
             raise ConfigError(f"support_sink must be >= 0, got {support_sink}")
         if not 0.0 <= report_floor <= 1.0:
             raise ConfigError(f"report_floor must be in [0, 1], got {report_floor}")
+        if not 0.0 <= depth_view_share <= 1.0:
+            raise ConfigError(f"depth_view_share must be in [0, 1], got {depth_view_share}")
+        if depth_view_sightings < 1:
+            raise ConfigError(f"depth_view_sightings must be >= 1, got {depth_view_sightings}")
+        self.depth_view_share = depth_view_share
+        self.depth_view_sightings = depth_view_sightings
         self.close_distance = close_distance
         self.support_tolerance = support_tolerance
         self.support_sink = support_sink
@@ -214,6 +230,7 @@ class GeometricPredictor:
                 out[Atom(CLOSE_TO, (obj.id,))] = 1.0
             if obj.seen_now:
                 out[Atom(VIEWING, (obj.id,))] = 1.0
+        out.update(self._viewing_by_depth(observation, objects, out))
 
         previous = believed_atoms(belief)
         receptacles = [r for r in objects if r.cls in RECEPTACLE]
@@ -240,6 +257,19 @@ class GeometricPredictor:
             matched = match_ground_truth(objects, observation.ground_truth, self.match_distance)
             out.update(_ground_truth_open(observation.ground_truth, objects, matched))
         return out
+
+    def _viewing_by_depth(self, observation: Observation, objects: Sequence[ObjectBelief],
+                          atoms: Mapping[Atom, float]) -> dict[Atom, float]:
+        candidates = [o for o in objects if o.cls not in PICKUPABLE and o.bounds is not None
+                      and o.sightings >= self.depth_view_sightings and Atom(CLOSE_TO, (o.id,)) in atoms
+                      and Atom(VIEWING, (o.id,)) not in atoms]
+        if not candidates or self.depth_view_share <= 0.0:
+            return {}
+        points = depth_points(observation.depth, observation.intrinsics, observation.pose, DEPTH_VIEW_STRIDE)
+        total = len(points)
+        points = points[points[:, 2] > FLOOR_BAND]  # a box standing on the floor would take in the floor before it
+        return {Atom(VIEWING, (o.id,)): 1.0 for o in candidates
+                if share_inside(points, bounds_of(o), DEPTH_VIEW_MARGIN, total) >= self.depth_view_share}
 
     def _on(self, item: ObjectBelief, receptacle: ObjectBelief) -> float:
         item_box, support = bounds_of(item), bounds_of(receptacle)

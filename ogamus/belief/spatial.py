@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+from numpy.typing import NDArray
+
 from ogamus.core.types import Box, Intrinsics, ObjectBelief, Pose, Vec3
 
 Bounds = tuple[Vec3, Vec3]
@@ -88,3 +91,24 @@ def coverage(box: Box, region: tuple[float, float, float, float] | None) -> floa
     iy = max(0.0, min(y1, region[3]) - max(y0, region[1]))
     area = (x1 - x0) * (y1 - y0)
     return ix * iy / area if area > 0 else 0.0
+
+
+def depth_points(depth: NDArray[np.float32], intrinsics: Intrinsics, pose: Pose,
+                 stride: int = 1) -> NDArray[np.float64]:
+    """Map-frame points (N x 3) of the valid-depth pixels of every ``stride``-th row and column."""
+    sampled = depth[::stride, ::stride].astype(np.float64)
+    vs, us = np.nonzero(np.isfinite(sampled) & (sampled > 0.0))
+    d = sampled[vs, us]
+    rays = np.stack([(us * stride + 0.5 - intrinsics.cx) / intrinsics.fx,
+                     (vs * stride + 0.5 - intrinsics.cy) / intrinsics.fy, np.ones(len(d))], axis=-1)
+    transform = pose.camera_to_parent()
+    return (rays * d[:, None]) @ transform[:3, :3].T + transform[:3, 3]
+
+
+def share_inside(points: NDArray[np.float64], bounds: Bounds, margin: float, total: int) -> float:
+    """Share of ``total`` that the ``points`` inside the box grown by ``margin`` make up (0 when total is 0)."""
+    if total == 0:
+        return 0.0
+    lo = np.asarray(bounds[0]) - margin
+    hi = np.asarray(bounds[1]) + margin
+    return float(np.count_nonzero(np.all((points >= lo) & (points <= hi), axis=1))) / total

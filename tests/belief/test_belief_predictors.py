@@ -1,3 +1,5 @@
+from dataclasses import replace
+
 import pytest
 
 from ogamus.belief import PREDICTORS, GeometricPredictor, match_ground_truth
@@ -136,3 +138,32 @@ def test_predictor_config_is_checked() -> None:
         GeometricPredictor(close_distance=0.0)
     with pytest.raises(ConfigError, match="match_distance"):
         PREDICTORS.create("gt", match_distance=-1.0)
+
+
+def _table(sightings: int) -> ObjectBelief:
+    table = _obj("diningtable_0", "diningtable", (1.5, -0.4, 0.0), (2.3, 0.4, 0.75), False, (1.6, 0.0, 0.7))
+    return replace(table, sightings=sightings)
+
+
+def test_geometric_viewing_of_undetected_furniture_from_depth() -> None:
+    obs = synthetic_observation(three_object_room(), Pose(0.9, 0.0, 1.5, 0.0, 30.0))
+    viewing = Atom("viewing", ("diningtable_0",))
+    # the table fills the lower part of the view, undetected: its box holds the depth points there
+    assert GeometricPredictor().predict(obs, Belief(), (_table(3),))[viewing] == 1.0
+    assert viewing not in GeometricPredictor().predict(obs, Belief(), (_table(2),))  # seen too rarely
+    assert viewing not in GeometricPredictor(depth_view_share=0.0).predict(obs, Belief(), (_table(3),))  # off
+    # turned away, the same table is not in view; nor is a small thing, whose box is not trusted for it
+    away = synthetic_observation(three_object_room(), Pose(0.9, 0.0, 1.5, 180.0, 30.0))
+    assert viewing not in GeometricPredictor().predict(away, Belief(), (_table(3),))
+    apple = _obj("apple_0", "apple", (1.5, -0.4, 0.0), (2.3, 0.4, 0.75), seen=False, position=(1.6, 0.0, 0.7))
+    assert Atom("viewing", ("apple_0",)) not in GeometricPredictor().predict(obs, Belief(), (apple,))
+    # far from the camera (not close_to), depth is not asked
+    far = GeometricPredictor(close_distance=0.5).predict(obs, Belief(), (_table(3),))
+    assert viewing not in far
+
+
+def test_depth_viewing_config_is_checked() -> None:
+    with pytest.raises(ConfigError, match="depth_view_share"):
+        GeometricPredictor(depth_view_share=1.5)
+    with pytest.raises(ConfigError, match="depth_view_sightings"):
+        GeometricPredictor(depth_view_sightings=0)
