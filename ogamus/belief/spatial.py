@@ -93,16 +93,25 @@ def coverage(box: Box, region: tuple[float, float, float, float] | None) -> floa
     return ix * iy / area if area > 0 else 0.0
 
 
+def pixel_rays(intrinsics: Intrinsics, us: NDArray[np.int_], vs: NDArray[np.int_]) -> NDArray[np.float64]:
+    """Camera-frame rays with ``z = 1`` through the centres of pixels ``(us, vs)``."""
+    x = (us.astype(np.float64) + 0.5 - intrinsics.cx) / intrinsics.fx
+    y = (vs.astype(np.float64) + 0.5 - intrinsics.cy) / intrinsics.fy
+    return np.stack([x, y, np.ones_like(x)], axis=-1)
+
+
+def camera_to_map(points: NDArray[np.float64], pose: Pose) -> NDArray[np.float64]:
+    """Camera-frame points (N x 3) into the pose's parent frame (the map frame for ``Observation.pose``)."""
+    transform = pose.camera_to_parent()
+    return points @ transform[:3, :3].T + transform[:3, 3]
+
+
 def depth_points(depth: NDArray[np.float32], intrinsics: Intrinsics, pose: Pose,
                  stride: int = 1) -> NDArray[np.float64]:
     """Map-frame points (N x 3) of the valid-depth pixels of every ``stride``-th row and column."""
     sampled = depth[::stride, ::stride].astype(np.float64)
     vs, us = np.nonzero(np.isfinite(sampled) & (sampled > 0.0))
-    d = sampled[vs, us]
-    rays = np.stack([(us * stride + 0.5 - intrinsics.cx) / intrinsics.fx,
-                     (vs * stride + 0.5 - intrinsics.cy) / intrinsics.fy, np.ones(len(d))], axis=-1)
-    transform = pose.camera_to_parent()
-    return (rays * d[:, None]) @ transform[:3, :3].T + transform[:3, 3]
+    return camera_to_map(pixel_rays(intrinsics, us * stride, vs * stride) * sampled[vs, us][:, None], pose)
 
 
 def share_inside(points: NDArray[np.float64], bounds: Bounds, margin: float, total: int) -> float:

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ogamus.belief.spatial import camera_to_map, pixel_rays
 from ogamus.core.errors import ConfigError
 from ogamus.core.types import Box, Detection, Intrinsics, Observation, Pose, Vec3
 
@@ -86,13 +87,6 @@ def clip_box(box: Box, intrinsics: Intrinsics) -> Box:
     return (max(0, x0), max(0, y0), min(intrinsics.width, x1), min(intrinsics.height, y1))
 
 
-def pixel_rays(intrinsics: Intrinsics, us: NDArray[np.int_], vs: NDArray[np.int_]) -> Points:
-    """Camera-frame rays with ``z = 1`` through the centres of pixels ``(us, vs)``."""
-    x = (us.astype(np.float64) + 0.5 - intrinsics.cx) / intrinsics.fx
-    y = (vs.astype(np.float64) + 0.5 - intrinsics.cy) / intrinsics.fy
-    return np.stack([x, y, np.ones_like(x)], axis=-1)
-
-
 def back_project_box(
     depth: NDArray[np.float32], intrinsics: Intrinsics, box: Box, max_depth: float = 100.0
 ) -> tuple[Points, NDArray[np.float64]]:
@@ -106,12 +100,6 @@ def back_project_box(
     d = patch[vs, us]
     rays = pixel_rays(intrinsics, us + x0, vs + y0)
     return rays * d[:, None], d
-
-
-def camera_to_map(points: Points, pose: Pose) -> Points:
-    """Camera-frame points (N x 3) into the pose's parent frame (the map frame for ``Observation.pose``)."""
-    transform = pose.camera_to_parent()
-    return points @ transform[:3, :3].T + transform[:3, 3]
 
 
 def localize(

@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ogamus.belief.predictors import PredicatePredictor
+from ogamus.belief.spatial import pixel_rays
 from ogamus.core.classes import CONTAINER, OPENABLE, PICKUPABLE, RECEPTACLE
 from ogamus.core.errors import PluginError
 from ogamus.core.types import (
@@ -39,7 +40,6 @@ from ogamus.core.types import (
 )
 from ogamus.perception.boxes import box_inside_image
 from ogamus.perception.detectors import Detector, detection_sort_key
-from ogamus.perception.geometry import pixel_rays
 from ogamus.perception.pipeline import PerceptionPipeline
 
 Room = tuple[Vec3, Vec3]

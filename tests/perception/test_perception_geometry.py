@@ -3,8 +3,9 @@ import math
 import numpy as np
 import pytest
 
+from ogamus.belief.spatial import camera_to_map
 from ogamus.core import ConfigError, Intrinsics, Pose
-from ogamus.perception.geometry import GeometryConfig, back_project_box, camera_to_map, central_box, localize
+from ogamus.perception.geometry import GeometryConfig, back_project_box, central_box, localize
 from ogamus.perception.testing import SyntheticObject, render
 
 
