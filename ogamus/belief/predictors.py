@@ -23,6 +23,7 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Protocol, runtime_checkable
 
+from ogamus.belief.anchoring import is_large
 from ogamus.belief.spatial import Bounds, bounds_of, depth_points, distance_to_bounds, share_inside
 from ogamus.belief.vocabulary import (
     CLOSE_TO,
@@ -260,10 +261,11 @@ class GeometricPredictor:
 
     def _viewing_by_depth(self, observation: Observation, objects: Sequence[ObjectBelief],
                           atoms: Mapping[Atom, float]) -> dict[Atom, float]:
-        candidates = [o for o in objects if o.cls not in PICKUPABLE and o.bounds is not None
-                      and o.sightings >= self.depth_view_sightings and Atom(CLOSE_TO, (o.id,)) in atoms
-                      and Atom(VIEWING, (o.id,)) not in atoms]
-        if not candidates or self.depth_view_share <= 0.0:
+        if self.depth_view_share <= 0.0:
+            return {}
+        candidates = [o for o in objects if is_large(o.cls) and not o.seen_now and o.bounds is not None
+                      and o.sightings >= self.depth_view_sightings and Atom(CLOSE_TO, (o.id,)) in atoms]
+        if not candidates:
             return {}
         points = depth_points(observation.depth, observation.intrinsics, observation.pose, DEPTH_VIEW_STRIDE)
         total = len(points)
