@@ -12,6 +12,7 @@ Built by the factories in ``ogamus.learning.plugins``, which import this module 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -20,7 +21,7 @@ import torch
 from torch import nn
 
 from ogamus.belief.predictors import GeometricPredictor, believed_atoms
-from ogamus.belief.vocabulary import CLOSE_TO, INSIDE, ON, OPEN, VIEWING
+from ogamus.belief.vocabulary import CLOSE_TO, INSIDE, MANIPULATED, ON, OPEN, VIEWING
 from ogamus.core.classes import CLASSES, CONTAINER, OPENABLE, RECEPTACLE
 from ogamus.core.errors import ConfigError
 from ogamus.core.types import Atom, Belief, Detection, ObjectBelief, Observation
@@ -29,6 +30,10 @@ from ogamus.learning.models import DETECTOR_INPUT, DETECTOR_NMS_IOU, HALF_SCALE_
 from ogamus.perception.detectors import detection_sort_key
 
 CLASS_INDEX = {c: i for i, c in enumerate(CLASSES)}
+# ``open``: the log-odds the belief holds from the object's earlier views, times this, add to the crop's: an
+# open drawer or door seen edge-on looks closed in one view, not in all (chosen on validation recordings)
+OPEN_MEMORY = 0.7
+LOGIT_CLIP = 1e-4  # probabilities are read back as log-odds within [1e-4, 1 - 1e-4]
 
 
 def _check_probability(name: str, value: float) -> None:
@@ -40,8 +45,10 @@ class LearnedPredictor:
     requires_ground_truth = False
 
     def __init__(self, open_model: nn.Module, relation_model: nn.Module, geometric: GeometricPredictor,
-                 report_floor: float = 0.05, one_support: bool = True) -> None:
+                 report_floor: float = 0.05, one_support: bool = True, open_memory: float = OPEN_MEMORY) -> None:
         _check_probability("report_floor", report_floor)
+        _check_probability("open_memory", open_memory)
+        self.open_memory = open_memory
         self.one_support = one_support
         self.open_model = open_model
         self.relation_model = relation_model
@@ -54,11 +61,11 @@ class LearnedPredictor:
         out = {a: p for a, p in base.items() if a.predicate in (CLOSE_TO, VIEWING)}
         visible = [o for o in objects if o.seen_now and o.bbox is not None and o.cls in CLASS_INDEX
                    and _nonempty(o.bbox)]
-        out.update(self._open(observation, visible))
+        out.update(self._open(observation, belief, visible))
         out.update(self._relations(observation, belief, visible))
         return out
 
-    def _open(self, observation: Observation, visible: Sequence[ObjectBelief]) -> dict[Atom, float]:
+    def _open(self, observation: Observation, belief: Belief, visible: Sequence[ObjectBelief]) -> dict[Atom, float]:
         openables = [o for o in visible if o.cls in OPENABLE]
         if not openables:
             return {}
@@ -66,8 +73,15 @@ class LearnedPredictor:
         geometry = np.stack([open_features(observation.depth, o.bbox, observation.intrinsics, observation.pose)  # type: ignore[arg-type]
                              for o in openables])
         classes = torch.tensor([CLASS_INDEX[o.cls] for o in openables])
-        p = torch.sigmoid(self.open_model(torch.from_numpy(crops), torch.from_numpy(geometry), classes)).tolist()
-        return {Atom(OPEN, (o.id,)): float(v) for o, v in zip(openables, p, strict=True)}
+        logits = self.open_model(torch.from_numpy(crops), torch.from_numpy(geometry), classes).tolist()
+        previous = belief.probability()
+        out: dict[Atom, float] = {}
+        for o, logit in zip(openables, logits, strict=True):
+            atom = Atom(OPEN, (o.id,))
+            if atom in previous and self.open_memory > 0 and Atom(MANIPULATED, (o.id,)) not in belief.state:
+                logit += self.open_memory * _logit(previous[atom])
+            out[atom] = _sigmoid(logit)
+        return out
 
     def _relations(self, observation: Observation, belief: Belief,
                    visible: Sequence[ObjectBelief]) -> dict[Atom, float]:
@@ -97,6 +111,18 @@ class LearnedPredictor:
                 if p >= self.report_floor or atom in previous:
                     out[atom] = float(p)
         return out
+
+
+def _logit(p: float) -> float:
+    p = min(1.0 - LOGIT_CLIP, max(LOGIT_CLIP, p))
+    return math.log(p / (1.0 - p))
+
+
+def _sigmoid(x: float) -> float:
+    if x >= 0:
+        return 1.0 / (1.0 + math.exp(-x))
+    e = math.exp(x)  # no overflow for very negative logits
+    return e / (1.0 + e)
 
 
 def _nonempty(box: tuple[int, int, int, int]) -> bool:
@@ -151,13 +177,14 @@ def use_threads(threads: int) -> None:
 
 
 def make_predictor(open_weights: str, on_weights: str, report_floor: float = 0.05, one_support: bool = True,
-                   threads: int = 1, **geometric: Any) -> LearnedPredictor:
+                   threads: int = 1, open_memory: float | None = None, **geometric: Any) -> LearnedPredictor:
     from ogamus.learning.checkpoints import load_checkpoint
 
     use_threads(threads)
     open_model, _ = load_checkpoint(open_weights, "open")
     relation_model, _ = load_checkpoint(on_weights, "on")
-    return LearnedPredictor(open_model, relation_model, GeometricPredictor(**geometric), report_floor, one_support)
+    return LearnedPredictor(open_model, relation_model, GeometricPredictor(**geometric), report_floor, one_support,
+                            OPEN_MEMORY if open_memory is None else open_memory)
 
 
 def make_detector(weights: str, score_threshold: float | None = None, max_detections: int = 50,

@@ -25,12 +25,15 @@ def default_weights(kind: str) -> str:
 
 
 def learned_predictor(open_weights: str | None = None, on_weights: str | None = None, report_floor: float = 0.05,
-                      one_support: bool = True, threads: int = 1, **geometric: Any) -> LearnedPredictor:
-    """``open`` and ``on``/``inside`` from trained models, ``close_to``/``viewing`` from ``geometric``."""
+                      one_support: bool = True, threads: int = 1, open_memory: float | None = None,
+                      **geometric: Any) -> LearnedPredictor:
+    """``open`` and ``on``/``inside`` from trained models, ``close_to``/``viewing`` from ``geometric``.
+    ``open_memory``: the weight of the object's earlier views in its ``open`` (None: ``OPEN_MEMORY``, 0.7;
+    0: this view alone)."""
     from ogamus.learning.inference import make_predictor
 
     return make_predictor(open_weights or default_weights("open"), on_weights or default_weights("on"),
-                          report_floor, one_support, threads, **geometric)
+                          report_floor, one_support, threads, open_memory, **geometric)
 
 
 def learned_detector(weights: str | None = None, score_threshold: float | None = None,

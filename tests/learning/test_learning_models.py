@@ -2,6 +2,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +12,7 @@ import torch
 from ogamus.belief.predictors import PREDICTORS, PredicatePredictor
 from ogamus.core.classes import CLASSES
 from ogamus.core.errors import ConfigError
+from ogamus.core.types import Atom
 from ogamus.learning.checkpoints import load_checkpoint, save_checkpoint
 from ogamus.learning.training import TrainConfig, _open_tensors, detector_targets, open_decision_threshold, train
 from ogamus.perception.detectors import DETECTORS, Detector
@@ -271,3 +273,30 @@ def test_zero_epochs_fold_an_open_classifiers_decision_threshold_into_its_head(w
     assert metrics["predicted"] == said_open.sum() and metrics["positives"] == truth.sum()
     hits = int((said_open & truth).sum())
     assert metrics["precision"] == pytest.approx(hits / said_open.sum() if said_open.any() else 1.0)
+
+
+def test_learned_open_adds_the_beliefs_earlier_log_odds_unless_the_agent_changed_the_object(
+        weights: dict[str, Path]) -> None:
+    def create(open_memory: float) -> PredicatePredictor:
+        return PREDICTORS.create("learned", open_weights=str(weights["open"]), on_weights=str(weights["on"]),
+                                 open_memory=open_memory)
+
+    alone, remembering = create(0.0), create(0.7)
+    obs, previous, new = next((o, p, n) for o, p, n in contract_beliefs()
+                              if any(x.cls == "fridge" and x.seen_now for x in n.objects))
+    fridge = next(x.id for x in new.objects if x.cls == "fridge")
+    atom = Atom("open", (fridge,))
+
+    def logit(p: float) -> float:
+        return math.log(p / (1.0 - p))
+
+    now = alone.predict(obs, previous, new.objects)[atom]
+    assert remembering.predict(obs, replace(previous, probabilities=()), new.objects)[atom] == pytest.approx(now)
+    for earlier in (0.95, 0.3):
+        before = replace(previous, probabilities=((atom, earlier),))
+        fused = remembering.predict(obs, before, new.objects)[atom]
+        assert logit(fused) == pytest.approx(logit(now) + 0.7 * logit(earlier), abs=1e-6)
+        changed = replace(before, state=before.state | {Atom("manipulated", (fridge,))})
+        assert remembering.predict(obs, changed, new.objects)[atom] == pytest.approx(now)  # they saw another state
+    with pytest.raises(ConfigError, match="open_memory"):
+        create(1.5)
