@@ -2,7 +2,9 @@
 
 Built by the factories in ``ogamus.learning.plugins``, which import this module only when called.
 
-* ``LearnedPredictor``: ``open`` from the crop classifier for every seen openable, ``on``/``inside``
+* ``LearnedPredictor``: ``open`` from the crop classifier for every seen openable (its log-odds plus
+  ``open_memory`` times those the belief holds from the object's earlier views, unless the agent opened
+  or closed it), ``on``/``inside``
   from the relation MLP for every (item, receptacle) pair seen now (items: ``RELATION_ITEMS``), and
   ``close_to``/``viewing`` from the ``geometric`` predictor. With ``one_support`` (default) each item keeps
   one support, as in ``geometric``: its candidates are ranked and scaled by the chance that none ranked above holds.
