@@ -14,7 +14,6 @@ Built by the factories in ``ogamus.learning.plugins``, which import this module 
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -75,15 +74,16 @@ class LearnedPredictor:
         geometry = np.stack([open_features(observation.depth, o.bbox, observation.intrinsics, observation.pose)  # type: ignore[arg-type]
                              for o in openables])
         classes = torch.tensor([CLASS_INDEX[o.cls] for o in openables])
-        logits = self.open_model(torch.from_numpy(crops), torch.from_numpy(geometry), classes).tolist()
-        previous = belief.probability()
-        out: dict[Atom, float] = {}
-        for o, logit in zip(openables, logits, strict=True):
-            atom = Atom(OPEN, (o.id,))
-            if atom in previous and self.open_memory > 0 and Atom(MANIPULATED, (o.id,)) not in belief.state:
-                logit += self.open_memory * _logit(previous[atom])
-            out[atom] = _sigmoid(logit)
-        return out
+        logits = self.open_model(torch.from_numpy(crops), torch.from_numpy(geometry), classes)
+        atoms = [Atom(OPEN, (o.id,)) for o in openables]
+        if self.open_memory > 0:
+            previous = belief.probability()
+            # 0.5 (log-odds 0) where there is no earlier view to add, or it saw the state before the agent's action
+            earlier = torch.tensor([0.5 if Atom(MANIPULATED, a.args) in belief.state else previous.get(a, 0.5)
+                                    for a in atoms], dtype=torch.float64)
+            logits = logits.double() + self.open_memory * torch.logit(earlier, eps=LOGIT_CLIP)
+        p = torch.sigmoid(logits).tolist()
+        return {a: float(v) for a, v in zip(atoms, p, strict=True)}
 
     def _relations(self, observation: Observation, belief: Belief,
                    visible: Sequence[ObjectBelief]) -> dict[Atom, float]:
@@ -113,18 +113,6 @@ class LearnedPredictor:
                 if p >= self.report_floor or atom in previous:
                     out[atom] = float(p)
         return out
-
-
-def _logit(p: float) -> float:
-    p = min(1.0 - LOGIT_CLIP, max(LOGIT_CLIP, p))
-    return math.log(p / (1.0 - p))
-
-
-def _sigmoid(x: float) -> float:
-    if x >= 0:
-        return 1.0 / (1.0 + math.exp(-x))
-    e = math.exp(x)  # no overflow for very negative logits
-    return e / (1.0 + e)
 
 
 def _nonempty(box: tuple[int, int, int, int]) -> bool:
