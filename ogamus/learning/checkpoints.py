@@ -17,6 +17,7 @@ from torch import nn
 from ogamus.core.classes import CLASSES
 from ogamus.core.errors import ConfigError
 from ogamus.learning.datasets import input_spec
+from ogamus.learning.features import BOX_CROP_SIZE, BOX_FEATURES, CROP_MARGIN
 from ogamus.learning.models import DETECTOR_INPUT, DETECTOR_STRIDE, build
 
 CHECKPOINT_FORMAT = 1
@@ -34,7 +35,17 @@ def expected_input(kind: str) -> dict[str, Any]:
                 "labels": ["none", "on", "inside"]}
     if kind == "detector":
         return {"size": DETECTOR_INPUT, "stride": DETECTOR_STRIDE, "channels": "rgb/255"}
-    raise ConfigError(f"model kind must be one of detector, open, on; got {kind!r}")
+    if kind == "classifier":
+        return {"crop_size": BOX_CROP_SIZE, "crop_margin": CROP_MARGIN, "channels": "rgb/255",
+                "box_features": BOX_FEATURES, "labels": "classes, then background"}
+    raise ConfigError(f"model kind must be one of detector, open, on, classifier; got {kind!r}")
+
+
+def file_digest(path: Path | str) -> str:
+    """SHA-256 of a file (a box classifier names the detector weights whose boxes it learned)."""
+    import hashlib
+
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def sidecar_path(path: Path) -> Path:

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 SPLITS = ("train", "val", "test")
-MODEL_KINDS = ("detector", "open", "on")
+MODEL_KINDS = ("detector", "open", "on", "classifier")
 
 
 def _help(parser: argparse.ArgumentParser) -> Any:
@@ -54,20 +54,24 @@ def add_dataset_parser(sub: Any) -> None:
 
 
 def add_train_parser(sub: Any) -> None:
-    parser: argparse.ArgumentParser = sub.add_parser("train", help="train a learned model (detector, open, on)")
+    parser: argparse.ArgumentParser = sub.add_parser(
+        "train", help="train a learned model (detector, open, on, classifier)")
     parser.add_argument("kind", choices=MODEL_KINDS)
     parser.add_argument("--data", type=Path, required=True, help="folder holding train/ and val/ datasets")
     parser.add_argument("--out", type=Path, required=True, help="weights file (.pt; a .json sidecar goes next to it)")
     parser.add_argument("--epochs", type=int, default=30)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--batch-size", type=int, default=None, help="default 64 (detector 16)")
+    parser.add_argument("--batch-size", type=int, default=None, help="default 64 (detector 16, classifier 128)")
     parser.add_argument("--lr", type=float, default=2e-3)
     parser.add_argument("--patience", type=int, default=5, help="epochs without a better validation loss")
     parser.add_argument("--width", type=int, default=16, help="model width (conv channels; MLP hidden / 8)")
     parser.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
     parser.add_argument("--operating-precision", type=float, default=None,
-                        help="detector: default score threshold = highest recall at this validation precision "
-                             "(default: best F1)")
+                        help="detector, classifier: default score threshold = highest recall at this validation "
+                             "precision (default: best F1)")
+    parser.add_argument("--detector", type=Path, default=None,
+                        help="classifier: the detector weights whose boxes it learns to re-classify "
+                             "(default: the shipped datasets/weights/detector.pt)")
     parser.add_argument("--init", type=Path, default=None,
                         help="fine-tune: start from the weights of this checkpoint (same kind; its width wins)")
     parser.add_argument("--no-augment", dest="augment", action="store_false",
@@ -133,12 +137,13 @@ def collect_command(args: argparse.Namespace) -> int:
 def train_command(args: argparse.Namespace) -> int:
     from ogamus.learning.training import TrainConfig, train
 
-    batch = args.batch_size or (16 if args.kind == "detector" else 64)
+    batch = args.batch_size or {"detector": 16, "classifier": 128}.get(args.kind, 64)
     config = TrainConfig(epochs=args.epochs, seed=args.seed, batch_size=batch, lr=args.lr, patience=args.patience,
                          width=args.width, threads=args.threads, progress=not args.json,
                          augment=args.augment, save_every_best=args.save_every_best,
                          init=None if args.init is None else str(args.init),
-                         operating_precision=args.operating_precision)
+                         operating_precision=args.operating_precision,
+                         detector=None if args.detector is None else str(args.detector))
     meta = train(args.kind, args.data, args.out, config)
     if args.json:
         print(json.dumps({k: v for k, v in meta.items() if k != "history"}, indent=1))

@@ -8,6 +8,11 @@ Layout of one dataset folder (one split, never mixed)::
                                   classes (K,) int32
     DIR/relation-NNNNN.npz        features (P,D) float32; item, receptacle (P,) int32 (class index);
                                   labels (P,) uint8 (0 none, 1 on, 2 inside)
+    DIR/boxes-NNNNN.npz           the box classifier's: boxes (B,4) int32; frame (B,) int32 (image of the
+                                  detector shard); labels (B,) int32 (class index, len(CLASSES) background,
+                                  -1 a detected box half on an object); classes (B,) int32 and scores (B,)
+                                  float32 (the detector's; GT boxes: their class and 1); detected (B,) bool;
+                                  features (B,F) float32 (``box_features``); frames () int32 (images)
 
 One shard per source recording. Class indices are positions in ``ogamus.core.classes.CLASSES``.
 The split of a recording comes from its scene seed (``SPLIT_SEEDS``, the ranges of the task sets):
@@ -30,12 +35,15 @@ from ogamus.core.classes import CLASSES, CONTAINER, OPENABLE, RECEPTACLE
 from ogamus.core.errors import ConfigError
 from ogamus.core.types import Box, Detection, GroundTruth, Observation
 from ogamus.learning.features import (
+    BOX_CROP_SIZE,
+    BOX_FEATURES,
     CROP_CHANNELS,
     CROP_SIZE,
     FEATURE_VERSION,
     OPEN_FEATURES,
     RELATION_FEATURES,
     RELATION_ITEMS,
+    box_features,
     open_crop,
     open_features,
     relation_features,
@@ -48,10 +56,11 @@ if TYPE_CHECKING:
 SPLIT_SEEDS: dict[str, tuple[int, int]] = {"train": (0, 999), "val": (1000, 1999), "test": (2000, 2999)}
 CARD_NAME = "card.json"
 CARD_FORMAT = 1
-KINDS: tuple[str, ...] = ("detector", "open", "relation")
+KINDS: tuple[str, ...] = ("detector", "open", "relation", "boxes")
 RELATION_LABELS: tuple[str, ...] = ("none", "on", "inside")
 MIN_PIXELS = 20
 MATCH_IOU = 0.5
+BACKGROUND_IOU = 0.3  # a detected box overlapping every object less than this is background
 CLASS_INDEX: dict[str, int] = {c: i for i, c in enumerate(CLASSES)}
 
 
@@ -82,11 +91,18 @@ class FrameSamples:
     items: list[int] = field(default_factory=list)
     receptacles: list[int] = field(default_factory=list)
     relation_labels: list[int] = field(default_factory=list)
+    box_boxes: list[Box] = field(default_factory=list)
+    box_labels: list[int] = field(default_factory=list)
+    box_classes: list[int] = field(default_factory=list)
+    box_scores: list[float] = field(default_factory=list)
+    box_detected: list[bool] = field(default_factory=list)
+    box_features: list[NDArray[np.float32]] = field(default_factory=list)
 
 
 def frame_samples(observation: Observation, min_pixels: int = MIN_PIXELS,
                   detections: Sequence[Detection] | None = None, match_iou: float = MATCH_IOU) -> FrameSamples:
-    """Every sample one frame gives: GT boxes (objects >= ``min_pixels``), openable crops, object pairs.
+    """Every sample one frame gives: GT boxes (objects >= ``min_pixels``), openable crops, object pairs,
+    box classifier samples (the GT boxes, and each detected box labelled by ``detected_box_labels``).
 
     With ``detections`` the crops and pairs are also built a second time from the detected boxes that
     match a visible object of their class (IoU >= ``match_iou``), labelled with that object's truth: the
@@ -99,9 +115,39 @@ def frame_samples(observation: Observation, min_pixels: int = MIN_PIXELS,
     out.boxes.extend(box for _, box in visible)
     out.labels.extend(CLASS_INDEX[o.type] for o, _ in visible)
     _add_predicate_samples(out, observation, gt, visible)
+    truth_labels = [CLASS_INDEX[o.type] for o, _ in visible]
+    _add_box_samples(out, observation, [box for _, box in visible], truth_labels, truth_labels,
+                     [1.0] * len(visible), False)
     if detections is not None:
         _add_predicate_samples(out, observation, gt, match_to_objects(detections, visible, match_iou))
+        labels = detected_box_labels([d.bbox for d in detections], [box for _, box in visible], truth_labels)
+        _add_box_samples(out, observation, [d.bbox for d in detections], labels,
+                         [CLASS_INDEX[d.cls] for d in detections], [d.score for d in detections], True)
     return out
+
+
+def detected_box_labels(boxes: Sequence[Box], truth: Sequence[Box], labels: Sequence[int],
+                        background: int = len(CLASSES)) -> list[int]:
+    """Per box: the class of the object it overlaps best by IoU >= ``MATCH_IOU``, ``background`` when it
+    overlaps every object less than ``BACKGROUND_IOU``, else -1 (a half-hit: neither)."""
+    from ogamus.perception.boxes import box_iou
+
+    out = []
+    for box in boxes:
+        overlap, best = max(((box_iou(box, t), k) for k, t in enumerate(truth)), default=(0.0, -1))
+        out.append(labels[best] if overlap >= MATCH_IOU else background if overlap < BACKGROUND_IOU else -1)
+    return out
+
+
+def _add_box_samples(out: FrameSamples, observation: Observation, boxes: Sequence[Box], labels: Sequence[int],
+                     classes: Sequence[int], scores: Sequence[float], detected: bool) -> None:
+    for box, label, cls, score in zip(boxes, labels, classes, scores, strict=True):
+        out.box_boxes.append(box)
+        out.box_labels.append(label)
+        out.box_classes.append(cls)
+        out.box_scores.append(score)
+        out.box_detected.append(detected)
+        out.box_features.append(box_features(observation.depth, box, observation.intrinsics, observation.pose))
 
 
 def match_to_objects(detections: Sequence[Detection], visible: Sequence[tuple[Any, Box]],
@@ -188,7 +234,7 @@ class DatasetCard:
 
 def input_spec() -> dict[str, Any]:
     return {"crop_size": CROP_SIZE, "crop_channels": CROP_CHANNELS, "open_features": OPEN_FEATURES,
-            "relation_features": RELATION_FEATURES,
+            "relation_features": RELATION_FEATURES, "box_crop_size": BOX_CROP_SIZE, "box_features": BOX_FEATURES,
             "feature_version": FEATURE_VERSION, "min_pixels": MIN_PIXELS}
 
 
@@ -250,7 +296,7 @@ def extract(recordings: Sequence[Path], out: Path, *, split: str | None = None, 
                          "match_iou": match_iou}
     out.mkdir(parents=True, exist_ok=True)
     shards: dict[str, list[str]] = {k: [] for k in KINDS}
-    counts: dict[str, Counter[str]] = {"detector": Counter(), "open": Counter(), "relation": Counter()}
+    counts: dict[str, Counter[str]] = {k: Counter() for k in KINDS}
     frames_total = 0
     sources: list[dict[str, Any]] = []
     seeds: list[int] = []
@@ -319,6 +365,16 @@ class _Accumulator:
             item=np.asarray([v for x in s for v in x.items], dtype=np.int32),
             receptacle=np.asarray([v for x in s for v in x.receptacles], dtype=np.int32),
             labels=np.asarray([v for x in s for v in x.relation_labels], dtype=np.uint8))
+        names["boxes"] = _save(
+            out, f"boxes-{index:05d}.npz",
+            boxes=np.asarray([b for x in s for b in x.box_boxes], dtype=np.int32).reshape(-1, 4),
+            frame=np.concatenate([np.full(len(x.box_boxes), i, dtype=np.int32) for i, x in enumerate(s)]),
+            labels=np.asarray([v for x in s for v in x.box_labels], dtype=np.int32),
+            classes=np.asarray([v for x in s for v in x.box_classes], dtype=np.int32),
+            scores=np.asarray([v for x in s for v in x.box_scores], dtype=np.float32),
+            detected=np.asarray([v for x in s for v in x.box_detected], dtype=bool),
+            features=np.asarray([v for x in s for v in x.box_features], dtype=np.float32).reshape(-1, BOX_FEATURES),
+            frames=np.asarray(len(s), dtype=np.int32))
         return names
 
     def count(self, counts: dict[str, Counter[str]]) -> None:
@@ -327,6 +383,12 @@ class _Accumulator:
             counts["open"].update(f"{CLASSES[c]}:{'open' if v else 'closed'}"
                                   for c, v in zip(x.open_classes, x.open_labels, strict=True))
             counts["relation"].update(RELATION_LABELS[v] for v in x.relation_labels)
+            counts["boxes"].update(("detected:" if d else "truth:") + _box_label_name(v)
+                                   for v, d in zip(x.box_labels, x.box_detected, strict=True))
+
+
+def _box_label_name(label: int) -> str:
+    return "half-hit" if label < 0 else "background" if label == len(CLASSES) else CLASSES[label]
 
 
 def _save(out: Path, name: str, **arrays: NDArray[Any]) -> str:
@@ -398,7 +460,8 @@ def read_card(folder: Path) -> DatasetCard:
 
 
 def load_arrays(folder: Path, kind: str, expected_split: str | None = None) -> dict[str, NDArray[Any]]:
-    """All shards of ``kind`` concatenated (detector boxes get their ``frame`` index shifted)."""
+    """All shards of ``kind`` concatenated (the ``frame`` index of detector and box classifier samples shifted
+    to the concatenated images)."""
     if kind not in KINDS:
         raise DatasetError(f"kind must be one of {KINDS}, got {kind!r}")
     card = read_card(folder)
@@ -409,9 +472,9 @@ def load_arrays(folder: Path, kind: str, expected_split: str | None = None) -> d
     for name in card.shards[kind]:
         with np.load(folder / name) as data:
             arrays = {k: data[k] for k in data.files}
-        if kind == "detector":
+        if kind in ("detector", "boxes"):
             arrays["frame"] = arrays["frame"] + offset
-            offset += len(arrays["images"])
+            offset += len(arrays["images"]) if kind == "detector" else int(arrays.pop("frames"))
         for k, v in arrays.items():
             parts.setdefault(k, []).append(v)
     if not parts:

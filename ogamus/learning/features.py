@@ -10,6 +10,9 @@ inputs (from belief boxes or detections), so a model never sees features compute
 * ``relation_features``: ``RELATION_FEATURES`` numbers for an (item, receptacle) pair: normalised box
   coordinates, depth percentiles inside each box, the height range and horizontal centre of each box's
   back-projected pixels in the map frame, and pair terms (overlap, height gap, horizontal distance).
+* ``box_crop`` / ``box_features``: the detector's second stage reads a detected box as a small RGB crop
+  (``BOX_CROP_SIZE``, the same 25 % margin) and ``BOX_FEATURES`` numbers: the box as the relation model
+  sees it, plus its size in metres.
 """
 
 from __future__ import annotations
@@ -36,7 +39,11 @@ RELATION_ITEMS: frozenset[str] = frozenset(CLASSES) - FLOOR_STANDING
 _BOX_FEATURES = 15
 OPEN_FEATURES = _BOX_FEATURES - 4  # without the box position: where it sits in the image says nothing of open
 RELATION_FEATURES = 2 * _BOX_FEATURES + 8
+BOX_FEATURES = _BOX_FEATURES + 2
 DEPTH_SCALE = 5.0  # metres; divides depths and heights to keep features near [-1, 1]
+# the box classifier's crop: most household items span under 32 px of the 224 frame, so a larger crop would
+# only repeat pixels (and cost three times the compute on the 2-core machine)
+BOX_CROP_SIZE = 32
 
 
 def _resize_indices(start: int, stop: int, size: int) -> NDArray[np.int64]:
@@ -71,6 +78,24 @@ def open_crop(rgb: NDArray[np.uint8], depth: NDArray[np.float32], box: Box) -> N
     median = float(np.median(d[valid])) if valid.any() else 0.0
     relative = np.where(valid, np.clip(d - median, -1.0, 1.0), 0.0).astype(np.float32)
     return np.concatenate([colour.transpose(2, 0, 1), relative[None]], axis=0)
+
+
+def box_crop(rgb: NDArray[np.uint8], box: Box) -> NDArray[np.uint8]:
+    """The box with a ``CROP_MARGIN`` margin as 3 x ``BOX_CROP_SIZE`` x ``BOX_CROP_SIZE`` uint8 RGB."""
+    h, w = rgb.shape[:2]
+    region = expand_box(box, CROP_MARGIN, w, h)
+    return np.ascontiguousarray(crop_resize(rgb, region, BOX_CROP_SIZE).transpose(2, 0, 1))
+
+
+def box_features(depth: NDArray[np.float32], box: Box, intrinsics: Intrinsics, pose: Pose) -> NDArray[np.float32]:
+    """``BOX_FEATURES`` floats: the box's place and shape in the frame, its depth percentiles and 3-D extent
+    (as the relation model's) and its width and height in metres at its median depth: a book, a towel and a
+    laptop can look alike in a small crop, not in size."""
+    feats, _ = _box_features(depth, box, intrinsics, pose)
+    x0, y0, x1, y1 = box
+    distance = feats[8] * DEPTH_SCALE
+    return np.asarray([*feats, (x1 - x0) / intrinsics.fx * distance, (y1 - y0) / intrinsics.fy * distance],
+                      dtype=np.float32)
 
 
 def open_features(depth: NDArray[np.float32], box: Box, intrinsics: Intrinsics, pose: Pose) -> NDArray[np.float32]:

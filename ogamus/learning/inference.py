@@ -9,12 +9,15 @@ Built by the factories in ``ogamus.learning.plugins``, which import this module 
   ``close_to``/``viewing`` from the ``geometric`` predictor. With ``one_support`` (default) each item keeps
   one support, as in ``geometric``: its candidates are ranked and scaled by the chance that none ranked above holds.
 * ``LearnedDetector``: the CenterNet-style model on the frame resized to 224 x 224, and again at half size
-  for the things that fill the frame (boxes of half its side or more).
+  for the things that fill the frame (boxes of half its side or more); with a ``SecondStage`` (the box
+  classifier, as Faster R-CNN's second stage) every box scoring at least its ``floor`` is re-classified
+  on its crop (``second_stage``) before the same-class suppression and the score threshold.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -26,8 +29,24 @@ from ogamus.belief.vocabulary import CLOSE_TO, INSIDE, MANIPULATED, ON, OPEN, VI
 from ogamus.core.classes import CLASSES, CONTAINER, OPENABLE, RECEPTACLE
 from ogamus.core.errors import ConfigError
 from ogamus.core.types import Atom, Belief, Detection, ObjectBelief, Observation
-from ogamus.learning.features import RELATION_ITEMS, open_crop, open_features, relation_features
-from ogamus.learning.models import DETECTOR_INPUT, DETECTOR_NMS_IOU, HALF_SCALE_MIN_SIDE, detect_batch
+from ogamus.learning.features import (
+    RELATION_ITEMS,
+    box_crop,
+    box_features,
+    open_crop,
+    open_features,
+    relation_features,
+)
+from ogamus.learning.models import (
+    DETECTOR_INPUT,
+    DETECTOR_NMS_IOU,
+    HALF_SCALE_MIN_SIDE,
+    Scored,
+    detect_batch,
+    pixel_box,
+    same_class_suppressed,
+    second_stage,
+)
 from ogamus.perception.detectors import detection_sort_key
 
 CLASS_INDEX = {c: i for i, c in enumerate(CLASSES)}
@@ -119,11 +138,25 @@ def _nonempty(box: tuple[int, int, int, int]) -> bool:
     return box[2] > box[0] and box[3] > box[1]
 
 
+@dataclass(frozen=True)
+class SecondStage:
+    """The box classifier that re-classifies the detector's boxes (``ogamus train classifier``)."""
+
+    model: nn.Module
+    alpha: float  # the detector score's weight in the combined score (``second_stage``)
+    floor: float  # detector boxes scoring lower are not classified (nor kept)
+
+    def __post_init__(self) -> None:
+        _check_probability("alpha", self.alpha)
+        _check_probability("floor", self.floor)
+
+
 class LearnedDetector:
     requires_ground_truth = False
 
     def __init__(self, model: nn.Module, score_threshold: float = 0.3, max_detections: int = 50,
-                 nms_iou: float = DETECTOR_NMS_IOU, half_scale_min_side: int = HALF_SCALE_MIN_SIDE) -> None:
+                 nms_iou: float = DETECTOR_NMS_IOU, half_scale_min_side: int = HALF_SCALE_MIN_SIDE,
+                 second: SecondStage | None = None) -> None:
         _check_probability("score_threshold", score_threshold)
         _check_probability("nms_iou", nms_iou)
         if max_detections < 1:
@@ -135,6 +168,7 @@ class LearnedDetector:
         self.max_detections = max_detections
         self.nms_iou = nms_iou
         self.half_scale_min_side = half_scale_min_side
+        self.second = second
 
     @torch.no_grad()
     def detect(self, observation: Observation) -> list[Detection]:
@@ -145,16 +179,26 @@ class LearnedDetector:
             cols = np.clip(((np.arange(DETECTOR_INPUT) + 0.5) * w / DETECTOR_INPUT).astype(int), 0, w - 1)
             image = image[rows[:, None], cols[None, :]]
         x = torch.from_numpy(np.ascontiguousarray(image.transpose(2, 0, 1))).float()[None] / 255.0
-        boxes = detect_batch(self.model, x, self.score_threshold, self.max_detections, self.nms_iou,
-                             self.half_scale_min_side)[0]
-        found = []
+        floor = self.score_threshold if self.second is None else self.second.floor
+        decoded = detect_batch(self.model, x, floor, self.max_detections, self.nms_iou, self.half_scale_min_side)[0]
         sx, sy = w / DETECTOR_INPUT, h / DETECTOR_INPUT
-        for cls, score, (x0, y0, x1, y1) in boxes:
-            x0, y0, x1, y1 = x0 * sx, y0 * sy, x1 * sx, y1 * sy
-            bx0, by0 = min(max(0, round(x0)), w - 1), min(max(0, round(y0)), h - 1)
-            bx1, by1 = max(min(w, round(x1)), bx0 + 1), max(min(h, round(y1)), by0 + 1)
-            found.append(Detection(CLASSES[cls], float(min(1.0, max(0.0, score))), (bx0, by0, bx1, by1)))
+        boxes: list[Scored] = [(cls, score, pixel_box((x0 * sx, y0 * sy, x1 * sx, y1 * sy), w, h))
+                               for cls, score, (x0, y0, x1, y1) in decoded]
+        if self.second is not None and boxes:
+            boxes = [b for b in self._reclassified(observation, boxes, self.second) if b[1] >= self.score_threshold]
+        found = [Detection(CLASSES[cls], float(min(1.0, max(0.0, score))), (int(x0), int(y0), int(x1), int(y1)))
+                 for cls, score, (x0, y0, x1, y1) in boxes]
         return sorted(found, key=detection_sort_key)
+
+    def _reclassified(self, observation: Observation, boxes: list[Scored], second: SecondStage) -> list[Scored]:
+        pixels = [(int(x0), int(y0), int(x1), int(y1)) for _, _, (x0, y0, x1, y1) in boxes]
+        crops = torch.from_numpy(np.stack([box_crop(observation.rgb, b) for b in pixels])).float() / 255.0
+        features = torch.from_numpy(np.stack([box_features(observation.depth, b, observation.intrinsics,
+                                                           observation.pose) for b in pixels]))
+        probabilities = torch.softmax(second.model(crops, features), dim=1)
+        classes, scores = second_stage(torch.tensor([s for _, s, _ in boxes]), probabilities, second.alpha)
+        return same_class_suppressed([(c, s, box) for c, s, (_, _, box) in zip(classes.tolist(), scores.tolist(),
+                                                                               boxes, strict=True)], self.nms_iou)
 
 
 def use_threads(threads: int) -> None:
@@ -179,18 +223,32 @@ def make_predictor(open_weights: str, on_weights: str, report_floor: float = 0.0
 
 def make_detector(weights: str, score_threshold: float | None = None, max_detections: int = 50,
                   threads: int = 1, nms_iou: float | None = None,
-                  half_scale_min_side: int | None = None) -> LearnedDetector:
-    """``score_threshold`` None: the checkpoint's own (chosen on validation when trained), else 0.3.
+                  half_scale_min_side: int | None = None, classifier: str | None = None) -> LearnedDetector:
+    """``score_threshold`` None: the checkpoint's own (chosen on validation when trained; with ``classifier``
+    the classifier's, chosen for the two stages together), else 0.3.
     ``nms_iou`` None: the one its threshold was chosen with (1.0, no suppression, for older checkpoints).
-    ``half_scale_min_side`` None: the one its threshold was chosen with (0, one pass, for older checkpoints)."""
-    from ogamus.learning.checkpoints import load_checkpoint
+    ``half_scale_min_side`` None: the one its threshold was chosen with (0, one pass, for older checkpoints).
+    ``classifier``: box classifier weights trained on this detector's boxes (checked by the detector file's
+    SHA-256), or None for one stage."""
+    from ogamus.learning.checkpoints import file_digest, load_checkpoint
 
     use_threads(threads)
     model, meta = load_checkpoint(weights, "detector")
+    second = None
+    if classifier is not None:
+        box_model, box_meta = load_checkpoint(classifier, "classifier")
+        learned_on = box_meta.get("detector", {}).get("sha256")
+        if learned_on != file_digest(weights):
+            raise ConfigError(f"{classifier}: the box classifier was trained on the boxes of another detector "
+                              f"({box_meta.get('detector', {}).get('path')}, SHA-256 {str(learned_on)[:12]}...) than "
+                              f"{weights}; train one for it ('ogamus train classifier --detector {weights}') or run "
+                              f"the detector alone (classifier 'none')")
+        second = SecondStage(box_model, float(box_meta["alpha"]), float(box_meta["floor"]))
+        meta = box_meta
     if score_threshold is None:
         score_threshold = float(meta.get("score_threshold", 0.3))
     if nms_iou is None:
         nms_iou = float(meta.get("nms_iou", 1.0))
     if half_scale_min_side is None:
         half_scale_min_side = int(meta.get("half_scale_min_side", 0))
-    return LearnedDetector(model, score_threshold, max_detections, nms_iou, half_scale_min_side)
+    return LearnedDetector(model, score_threshold, max_detections, nms_iou, half_scale_min_side, second)

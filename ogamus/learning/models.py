@@ -1,4 +1,5 @@
-"""Small plain-torch models (no torchvision): ``open`` classifier, relation MLP, CenterNet-style detector.
+"""Small plain-torch models (no torchvision): ``open`` classifier, relation MLP, CenterNet-style detector
+and the box classifier of its second stage.
 
 Imports torch at module level: only the learned plug-ins' factories and the training code import it.
 Every model is built from a JSON-able ``arch`` dict (stored in the checkpoint sidecar) so that loading
@@ -13,7 +14,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from ogamus.learning.features import CROP_CHANNELS, OPEN_FEATURES, RELATION_FEATURES
+from ogamus.learning.features import BOX_FEATURES, CROP_CHANNELS, OPEN_FEATURES, RELATION_FEATURES
 from ogamus.perception.boxes import box_iou
 
 DETECTOR_INPUT = 224
@@ -105,7 +106,27 @@ class CenterNetDetector(nn.Module):
         return self.heatmap(y4), self.box(y4)
 
 
-MODELS: dict[str, type[nn.Module]] = {"open": OpenClassifier, "on": RelationMLP, "detector": CenterNetDetector}
+class BoxClassifier(nn.Module):
+    """The detector's second stage: a box's RGB crop (3 x 32 x 32 in [0, 1]) and geometry -> logits over the
+    classes and, last, background (a box on no object)."""
+
+    def __init__(self, num_classes: int, width: int = 24) -> None:
+        super().__init__()
+        self.arch: dict[str, Any] = {"num_classes": num_classes, "width": width}
+        w = width
+        self.body = nn.Sequential(_conv(3, w), _conv(w, 2 * w, 2), _conv(2 * w, 2 * w), _conv(2 * w, 4 * w, 2),
+                                  _conv(4 * w, 4 * w), _conv(4 * w, 8 * w, 2), _conv(8 * w, 8 * w),
+                                  nn.AdaptiveAvgPool2d(1), nn.Flatten())
+        self.geometry = nn.Sequential(nn.Linear(BOX_FEATURES, 32), nn.ReLU(inplace=True))
+        self.head = nn.Sequential(nn.Linear(8 * w + 32, 128), nn.ReLU(inplace=True), nn.Dropout(0.2),
+                                  nn.Linear(128, num_classes + 1))
+
+    def forward(self, crops: torch.Tensor, geometry: torch.Tensor) -> torch.Tensor:
+        return self.head(torch.cat([self.body(crops), self.geometry(geometry)], dim=1))  # type: ignore[no-any-return]
+
+
+MODELS: dict[str, type[nn.Module]] = {"open": OpenClassifier, "on": RelationMLP, "detector": CenterNetDetector,
+                                      "classifier": BoxClassifier}
 
 
 def build(kind: str, arch: dict[str, Any]) -> nn.Module:
@@ -164,6 +185,22 @@ def decode_detections(heatmap: torch.Tensor, box: torch.Tensor, score_threshold:
         out.append((cls, value, ((cx - half_w) * scale_x, (cy - half_h) * scale_y,
                                  (cx + half_w) * scale_x, (cy + half_h) * scale_y)))
     return same_class_suppressed(out, nms_iou)
+
+
+def pixel_box(box: tuple[float, float, float, float], width: int, height: int) -> tuple[int, int, int, int]:
+    """A decoded box rounded to whole pixels inside a ``width`` x ``height`` frame, at least one pixel wide."""
+    x0, y0, x1, y1 = box
+    bx0, by0 = min(max(0, round(x0)), width - 1), min(max(0, round(y0)), height - 1)
+    return bx0, by0, max(min(width, round(x1)), bx0 + 1), max(min(height, round(y1)), by0 + 1)
+
+
+def second_stage(scores: torch.Tensor, probabilities: torch.Tensor, alpha: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """The boxes' classes and scores after the box classifier: each box takes the class the classifier finds
+    most likely (background aside) and the score ``detector score ** alpha * that probability ** (1 - alpha)``,
+    so a box the classifier puts on no object, or on another class with doubt, loses score."""
+    objects = probabilities[:, :-1]
+    best, classes = objects.max(dim=1)
+    return classes, scores.pow(alpha) * best.pow(1.0 - alpha)
 
 
 def _exp(v: float) -> float:

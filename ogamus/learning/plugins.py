@@ -1,7 +1,7 @@
 """Registers ``learned`` in ``DETECTORS`` and ``PREDICTORS`` with factories that import torch only when called.
 
 Importing this module (``import ogamus.learning`` does) costs nothing heavy; the factories load the
-weights (default ``datasets/weights/{detector,open,on}.pt`` of this checkout) and fail with a
+weights (default ``datasets/weights/{detector,classifier,open,on}.pt`` of this checkout) and fail with a
 ``ConfigError`` naming the training command when they are missing or do not fit.
 """
 
@@ -36,26 +36,41 @@ def learned_predictor(open_weights: str | None = None, on_weights: str | None = 
                           report_floor, one_support, threads, open_memory, **geometric)
 
 
+NO_CLASSIFIER = "none"
+
+
 def learned_detector(weights: str | None = None, score_threshold: float | None = None,
                      max_detections: int = 50, threads: int = 1, nms_iou: float | None = None,
-                     half_scale_min_side: int | None = None) -> LearnedDetector:
-    """The CenterNet-style detector trained by ``ogamus train detector``; the default ``score_threshold``
-    is the checkpoint's, chosen on validation by the training, with the same-class suppression it was chosen
-    with (``nms_iou``). ``half_scale_min_side``: a second pass on the frame at half size adds its boxes at
-    least this long (pixels of the 224 input; None: the one its threshold was chosen with, 0: one pass).
-    ``threads``: torch's, for the process."""
+                     half_scale_min_side: int | None = None, classifier: str | None = None) -> LearnedDetector:
+    """The CenterNet-style detector trained by ``ogamus train detector``, with the box classifier of
+    ``ogamus train classifier`` as its second stage; the default ``score_threshold`` is the checkpoint's,
+    chosen on validation by the training (the classifier's with a second stage), with the same-class
+    suppression it was chosen with (``nms_iou``). ``half_scale_min_side``: a second pass on the frame at half
+    size adds its boxes at least this long (pixels of the 224 input; None: the one its threshold was chosen
+    with, 0: one pass). ``classifier``: weights of the second stage; None: the shipped one with the shipped
+    detector (``weights`` None) and none with other weights; ``"none"``: one stage. ``threads``: torch's,
+    for the process."""
     from ogamus.learning.inference import make_detector
 
     return make_detector(weights or default_weights("detector"), score_threshold, max_detections, threads, nms_iou,
-                         half_scale_min_side)
+                         half_scale_min_side, _classifier(weights, classifier))
+
+
+def _classifier(weights: str | None, classifier: str | None) -> str | None:
+    if classifier == NO_CLASSIFIER:
+        return None
+    if classifier is None:
+        return default_weights("classifier") if weights is None else None
+    return classifier
 
 
 def predictor_weights(open_weights: str | None = None, on_weights: str | None = None, **_: Any) -> list[Path]:
     return [Path(open_weights or default_weights("open")), Path(on_weights or default_weights("on"))]
 
 
-def detector_weights(weights: str | None = None, **_: Any) -> list[Path]:
-    return [Path(weights or default_weights("detector"))]
+def detector_weights(weights: str | None = None, classifier: str | None = None, **_: Any) -> list[Path]:
+    second = _classifier(weights, classifier)
+    return [Path(weights or default_weights("detector")), *([] if second is None else [Path(second)])]
 
 
 # this module runs once per process; a duplicate name raises

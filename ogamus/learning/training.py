@@ -1,4 +1,4 @@
-"""Training of the ``open``, ``on`` (relation) and ``detector`` models from extracted datasets.
+"""Training of the ``open``, ``on`` (relation), ``detector`` and ``classifier`` models from extracted datasets.
 
 ``train(kind, data, out, config)`` reads ``data/train`` and ``data/val`` (folders built by ``ogamus
 dataset extract``), trains on one CPU thread, deterministically for a seed (``torch.manual_seed``,
@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,21 +25,27 @@ from torch.nn import functional as F
 
 from ogamus.core.classes import CLASSES
 from ogamus.core.errors import ConfigError
-from ogamus.learning.checkpoints import load_checkpoint, save_checkpoint
+from ogamus.learning.checkpoints import file_digest, load_checkpoint, save_checkpoint
 from ogamus.learning.datasets import DatasetError, load_arrays, read_card
+from ogamus.learning.features import box_crop
 from ogamus.learning.models import (
     DETECTOR_INPUT,
     DETECTOR_NMS_IOU,
     DETECTOR_STRIDE,
     HALF_SCALE_MIN_SIDE,
+    BoxClassifier,
     CenterNetDetector,
     OpenClassifier,
     RelationMLP,
+    Scored,
     detect_batch,
+    same_class_suppressed,
+    second_stage,
 )
+from ogamus.learning.plugins import default_weights
 from ogamus.perception.metrics import RankedHits
 
-KINDS = ("detector", "open", "on")
+KINDS = ("detector", "open", "on", "classifier")
 
 
 @dataclass(frozen=True)
@@ -56,7 +62,9 @@ class TrainConfig:
     augment: bool = True  # detector: zoom windows and colour jitter besides the flips
     save_every_best: bool = False  # detector: rewrite ``out`` whenever validation mAP improves (long runs)
     init: str | None = None  # start from this checkpoint's weights (same kind; its architecture wins over width)
-    operating_precision: float | None = None  # detector: default threshold of best recall at this val precision
+    # detector, classifier: the default threshold is the one of best recall at this validation precision
+    operating_precision: float | None = None
+    detector: str | None = None  # classifier: the detector weights whose boxes it learns (None: the shipped ones)
 
     def __post_init__(self) -> None:
         for name in ("batch_size", "patience", "threads", "width"):
@@ -73,7 +81,8 @@ class TrainConfig:
     def to_dict(self) -> dict[str, Any]:
         return {"epochs": self.epochs, "seed": self.seed, "batch_size": self.batch_size, "lr": self.lr,
                 "weight_decay": self.weight_decay, "patience": self.patience, "width": self.width,
-                "augment": self.augment, "init": self.init, "operating_precision": self.operating_precision}
+                "augment": self.augment, "init": self.init, "operating_precision": self.operating_precision,
+                "detector": self.detector}
 
 
 Batch = tuple[torch.Tensor, ...]
@@ -491,10 +500,21 @@ SCORE_THRESHOLDS: tuple[float, ...] = tuple(round(0.025 * k, 3) for k in range(2
 def detector_scores(model: nn.Module, a: dict[str, NDArray[Any]], floor: float = 0.05,
                     max_detections: int = 100) -> dict[str, Any]:
     """mAP@0.5 over the classes present, and precision/recall at each of ``SCORE_THRESHOLDS``, on an array set."""
+    return _ranked_scores(_decoded_frames(model, a, floor, max_detections), a)
+
+
+def _ranked_scores(frames: Iterable[list[Scored]], a: dict[str, NDArray[Any]]) -> dict[str, Any]:
+    """mAP@0.5 and precision/recall at ``SCORE_THRESHOLDS`` of per-frame boxes against an array set's GT boxes."""
     ranked = RankedHits()
     all_scores: list[float] = []
     all_hits: list[bool] = []
-    for found, truth in _decoded_frames(model, a, floor, max_detections):
+    by_frame = np.argsort(a["frame"], kind="stable")
+    starts = np.searchsorted(a["frame"][by_frame], np.arange(len(a["images"]) + 1))
+    for f, boxes in enumerate(frames):
+        rows = by_frame[starts[f]:starts[f + 1]]
+        truth = [(CLASSES[c], tuple(b)) for c, b in zip(a["labels"][rows].tolist(), a["boxes"][rows].tolist(),
+                                                          strict=True)]
+        found = [(CLASSES[c], s, tuple(round(v) for v in xyxy)) for c, s, xyxy in boxes]
         all_hits += ranked.add(found, truth)  # type: ignore[arg-type]
         all_scores += [score for _, score, _ in found]
     ground_truth = sum(ranked.truth.values())
@@ -509,21 +529,14 @@ def detector_scores(model: nn.Module, a: dict[str, NDArray[Any]], floor: float =
 
 
 @torch.no_grad()
-def _decoded_frames(
-    model: nn.Module, a: dict[str, NDArray[Any]], floor: float, max_detections: int
-) -> Iterator[tuple[list[tuple[str, float, tuple[int, ...]]], list[tuple[str, tuple[Any, ...]]]]]:
-    """Per frame of an array set: the model's decoded detections (class, score, box) and the GT boxes."""
+def _decoded_frames(model: nn.Module, a: dict[str, NDArray[Any]], floor: float,
+                    max_detections: int) -> Iterator[list[Scored]]:
+    """Per frame of an array set: the model's decoded detections (class index, score, box)."""
     model.eval()
     for start in range(0, len(a["images"]), 32):
         images = a["images"][start:start + 32]
         x = torch.from_numpy(np.ascontiguousarray(images.transpose(0, 3, 1, 2))).float() / 255.0
-        decoded = detect_batch(model, x, floor, max_detections)  # as the detector plug-in decodes
-        for j in range(len(images)):
-            sel = a["frame"] == start + j
-            truth = [(CLASSES[c], tuple(b)) for c, b in zip(a["labels"][sel].tolist(), a["boxes"][sel].tolist(),
-                                                              strict=True)]
-            found = [(CLASSES[c], s, tuple(round(v) for v in xyxy)) for c, s, xyxy in decoded[j]]
-            yield found, truth
+        yield from detect_batch(model, x, floor, max_detections)  # as the detector plug-in decodes
 
 
 def best_f1_threshold(scores: dict[str, Any]) -> float:
@@ -542,6 +555,140 @@ def operating_threshold(scores: dict[str, Any], precision: float | None) -> floa
     return max(reaching, key=lambda t: (scores["at"][t]["recall"], t))
 
 
+# --------------------------------------------------------------------------- box classifier (second stage)
+
+CLASSIFIER_FLOOR = 0.1  # the detector boxes the second stage sees: those scoring at least this
+# per training frame, the share of its detected boxes (~38 at the floor) and of its GT boxes drawn as samples:
+# ~130k crops from 16k frames, what 2 cores train in ~2 minutes an epoch
+DETECTED_SHARE = 0.18
+TRUTH_SHARE = 0.3
+ALPHAS: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75)  # the detector score's weights tried in ``second_stage``
+
+
+def _box_arrays(folder: Path, split: str) -> tuple[dict[str, NDArray[Any]], dict[str, NDArray[Any]]]:
+    """The detector shards (images, GT boxes) and the box classifier's of one dataset folder."""
+    card = read_card(folder)
+    found = card.detector
+    floor = None if found is None else found.get("args", {}).get("score_threshold")
+    if found is None or floor is None or float(floor) > CLASSIFIER_FLOOR or found["args"].get("classifier") != "none":
+        raise DatasetError(
+            f"{folder}: the box classifier learns the first stage's boxes down to {CLASSIFIER_FLOOR}; extract with "
+            f"'--detector learned --detector-arg score_threshold={CLASSIFIER_FLOOR} --detector-arg classifier=none' "
+            f"(this dataset's detector: {found})")
+    return _detector_arrays(folder, split), load_arrays(folder, "boxes", split)
+
+
+def _box_tensors(images: NDArray[np.uint8], b: dict[str, NDArray[Any]], rows: NDArray[np.int64]) -> Batch:
+    frames, boxes = b["frame"][rows].tolist(), b["boxes"][rows].tolist()
+    crops = np.stack([box_crop(images[f], (x0, y0, x1, y1)) for f, (x0, y0, x1, y1) in zip(frames, boxes, strict=True)])
+    return (torch.from_numpy(crops), torch.from_numpy(b["features"][rows].astype(np.float32)),
+            torch.from_numpy(b["labels"][rows].astype(np.int64)))
+
+
+def _augment_boxes(batch: Batch, generator: torch.Generator) -> Batch:
+    """Mirror half the crops (their boxes' x in the features with them) and scale each crop's colour by 0.7-1.3."""
+    crops, features, labels = batch
+    x = crops.float() / 255.0
+    flip = torch.rand(len(x), generator=generator) < 0.5
+    x = torch.where(flip[:, None, None, None], x.flip(-1), x)
+    mirrored = features.clone()
+    mirrored[:, 0], mirrored[:, 2] = 1.0 - features[:, 2], 1.0 - features[:, 0]
+    features = torch.where(flip[:, None], mirrored, features)
+    x = (x * (0.7 + 0.6 * torch.rand(len(x), 3, 1, 1, generator=generator))).clamp(0.0, 1.0)
+    return (x, features, labels)
+
+
+def _as_input(crops: torch.Tensor) -> torch.Tensor:
+    return crops.float() / 255.0 if crops.dtype == torch.uint8 else crops
+
+
+@torch.no_grad()
+def box_probabilities(model: nn.Module, crops: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
+    model.eval()
+    parts = [torch.softmax(model(_as_input(crops[i:i + 1024]), features[i:i + 1024]), dim=1)
+             for i in range(0, len(crops), 1024)]
+    return torch.cat(parts) if parts else torch.zeros(0, len(CLASSES) + 1)
+
+
+def two_stage_scores(probabilities: torch.Tensor, a: dict[str, NDArray[Any]], b: dict[str, NDArray[Any]],
+                     rows: NDArray[np.int64], alphas: tuple[float, ...] = ALPHAS,
+                     nms_iou: float = DETECTOR_NMS_IOU) -> dict[float, dict[str, Any]]:
+    """Per ``alpha``: mAP@0.5 and precision/recall at ``SCORE_THRESHOLDS`` of the two stages, from the detected
+    boxes ``rows`` of ``b`` (``probabilities``: the classifier's on them) against the GT boxes of ``a``."""
+    frames = b["frame"][rows]
+    order = np.argsort(frames, kind="stable")
+    starts = np.searchsorted(frames[order], np.arange(len(a["images"]) + 1))
+    scores = torch.from_numpy(b["scores"][rows].astype(np.float32))
+    out: dict[float, dict[str, Any]] = {}
+    for alpha in alphas:
+        classes, combined = second_stage(scores, probabilities, alpha)
+        per_frame = []
+        for f in range(len(a["images"])):
+            mine = order[starts[f]:starts[f + 1]]
+            boxes: list[Scored] = [(int(classes[k]), float(combined[k]), tuple(b["boxes"][rows[k]].tolist()))
+                                   for k in mine.tolist()]
+            per_frame.append(same_class_suppressed(boxes, nms_iou))
+        out[alpha] = _ranked_scores(per_frame, a)
+    return out
+
+
+def _share(flags: torch.Tensor) -> float | None:
+    """The share of true flags; None for none (NaN would not survive the sidecar's JSON)."""
+    return float(flags.float().mean()) if len(flags) else None
+
+
+def train_classifier(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]:
+    """Learns to re-classify the first stage's boxes on their crops and box features, from datasets extracted
+    with the detector at ``CLASSIFIER_FLOOR`` (GT boxes and a share of the detected ones; half-hits left
+    out), then chooses on all validation boxes the detector score's weight ``alpha`` (best mAP@0.5) and the
+    default score threshold of the two stages together (``operating_threshold``)."""
+    generator = _seed_everything(config)
+    rng = np.random.default_rng(config.seed)
+    (train_a, train_b), (val_a, val_b) = _box_arrays(data / "train", "train"), _box_arrays(data / "val", "val")
+    detector_card = read_card(data / "val").detector or {}
+    detector_path = Path(detector_card.get("args", {}).get("weights") or default_weights("detector"))
+    if not detector_path.is_file():
+        raise DatasetError(f"{data}: extracted with detector weights {detector_path}, which are not there")
+    labelled = train_b["labels"] >= 0
+    share = np.where(train_b["detected"], DETECTED_SHARE, TRUTH_SHARE)
+    train_rows = np.flatnonzero(labelled & (rng.random(len(labelled)) < share))
+    val_rows = np.flatnonzero(val_b["detected"] & (val_b["scores"] >= CLASSIFIER_FLOOR))
+    val_labelled = val_rows[val_b["labels"][val_rows] >= 0]
+    if len(train_rows) == 0 or len(val_labelled) == 0:
+        raise DatasetError(f"{data}: no box classifier samples (train {len(train_rows)}, val {len(val_labelled)})")
+    train = _box_tensors(train_a["images"], train_b, train_rows)
+    val = _box_tensors(val_a["images"], val_b, val_labelled)
+    model, _ = _initial_model("classifier", config, lambda: BoxClassifier(len(CLASSES), width=config.width))
+
+    def loss_fn(m: nn.Module, batch: Batch) -> torch.Tensor:
+        crops, features, labels = batch
+        return F.cross_entropy(m(_as_input(crops), features), labels)
+
+    fit = _fit(model, train, val, loss_fn, config, generator, "train classifier", augment=_augment_boxes)
+    if not fit["history"]:
+        fit["val_loss"] = evaluate_loss(model, val, loss_fn, config.batch_size)
+    every = _box_tensors(val_a["images"], val_b, val_rows)
+    probabilities = box_probabilities(model, every[0], every[1])
+    right = probabilities.argmax(dim=1) == every[2]
+    on_objects = (every[2] >= 0) & (every[2] < len(CLASSES))
+    detector_right = torch.from_numpy(val_b["classes"][val_rows].astype(np.int64)) == every[2]
+    by_alpha = two_stage_scores(probabilities, val_a, val_b, val_rows)
+    alpha = max(ALPHAS, key=lambda v: (by_alpha[v]["map50"], -v))
+    scores = by_alpha[alpha]
+    threshold = operating_threshold(scores, config.operating_precision)
+    metrics = {"classifier": {"boxes": len(val_rows), "accuracy_on_objects": _share(right[on_objects]),
+                              "detector_accuracy_on_objects": _share(detector_right[on_objects]),
+                              "background_recall": _share(right[every[2] == len(CLASSES)])},
+               "detector": {**scores["at"][threshold], "score_threshold": threshold, "map50": scores["map50"]},
+               "map50_by_alpha": {str(v): by_alpha[v]["map50"] for v in ALPHAS}}
+    _, detector_meta = load_checkpoint(detector_path, "detector")
+    extra = {"alpha": alpha, "floor": CLASSIFIER_FLOOR, "score_threshold": threshold, "nms_iou": DETECTOR_NMS_IOU,
+             "half_scale_min_side": int(detector_meta.get("half_scale_min_side", 0)),
+             "detector": {"path": str(detector_path), "sha256": file_digest(detector_path)},
+             "val_curve": {str(t): v for t, v in scores["at"].items()}}
+    return _finish(out, "classifier", model, data, config, fit, metrics, len(train[0]), len(val[0]), extra)
+
+
 # --------------------------------------------------------------------------- shared
 
 
@@ -557,16 +704,16 @@ def _finish(out: Path, kind: str, model: nn.Module, data: Path, config: TrainCon
 
 
 TRAINERS: dict[str, Callable[[Path, Path, TrainConfig], dict[str, Any]]] = {
-    "open": train_open, "on": train_relation, "detector": train_detector,
+    "open": train_open, "on": train_relation, "detector": train_detector, "classifier": train_classifier,
 }
 
 
 def train(kind: str, data: Path, out: Path, config: TrainConfig) -> dict[str, Any]:
     if kind not in TRAINERS:
         raise ConfigError(f"model kind must be one of {sorted(TRAINERS)}, got {kind!r}")
-    if config.epochs == 0 and kind not in ("detector", "open"):
-        raise ConfigError(f"0 epochs only re-selects a detector's score threshold or an open classifier's "
-                          f"decision threshold; a {kind} model needs epochs >= 1")
+    if config.epochs == 0 and kind not in ("detector", "open", "classifier"):
+        raise ConfigError(f"0 epochs only re-selects a detector's or box classifier's score threshold or an open "
+                          f"classifier's decision threshold; a {kind} model needs epochs >= 1")
     for split in ("train", "val"):
         if not (data / split).is_dir():
             raise DatasetError(f"{data} needs a {split}/ dataset (ogamus dataset extract ... --out {data / split})")

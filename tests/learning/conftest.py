@@ -50,3 +50,25 @@ def _train(train: object, kind: str, dataset: Path, root: Path, config: object) 
     out = root / f"{kind}.pt"
     train(kind, dataset, out, config)  # type: ignore[operator]
     return out
+
+
+@pytest.fixture(scope="session")
+def box_dataset(recordings: dict[str, Path], weights: dict[str, Path],
+                tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The fixture recordings extracted with the tiny detector's first stage down to score 0 (every peak it
+    decodes), as the box classifier's training needs."""
+    root = tmp_path_factory.mktemp("box_dataset")
+    first_stage = {"weights": str(weights["detector"]), "score_threshold": 0.0, "classifier": "none"}
+    for split, folder in recordings.items():
+        extract([folder], root / split, split=split, progress=False, detector="learned", detector_args=first_stage)
+    return root
+
+
+@pytest.fixture(scope="session")
+def classifier(box_dataset: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A tiny box classifier (1 epoch) trained on the tiny detector's boxes."""
+    from ogamus.learning.training import TrainConfig, train
+
+    out = tmp_path_factory.mktemp("classifier") / "classifier.pt"
+    train("classifier", box_dataset, out, TrainConfig(epochs=1, seed=0, batch_size=32, width=4, progress=False))
+    return out

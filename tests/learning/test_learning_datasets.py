@@ -13,6 +13,7 @@ from ogamus.core.types import Detection
 from ogamus.learning.datasets import (
     SPLIT_SEEDS,
     DatasetError,
+    detected_box_labels,
     extract,
     frame_samples,
     load_arrays,
@@ -20,7 +21,8 @@ from ogamus.learning.datasets import (
     read_card,
     split_of_seed,
 )
-from ogamus.learning.features import relation_features
+from ogamus.learning.features import BOX_FEATURES, box_features, relation_features
+from ogamus.perception.boxes import box_iou
 from ogamus.perception.detectors import ground_truth_boxes
 from ogamus.perception.testing import contract_observations, three_object_room
 
@@ -81,6 +83,46 @@ def test_matched_detections_add_samples_with_their_objects_labels() -> None:
     with_fridge = frame_samples(obs, detections=[fridge])
     assert len(with_fridge.crops) == len(base.crops) + 1
     assert with_fridge.open_labels[-1] == base.open_labels[-1]
+
+
+def test_box_samples_are_the_truth_and_every_detected_box_labelled_by_what_it_hits() -> None:
+    obs = contract_observations()[0]  # table with an apple on it, and a fridge
+    assert obs.ground_truth is not None
+    truth = ground_truth_boxes(obs.ground_truth, 20)
+    base = frame_samples(obs)
+    assert base.box_boxes == [b.bbox for b in truth] and not any(base.box_detected)
+    assert [CLASSES[c] for c in base.box_labels] == [b.object.type for b in truth] == \
+        [CLASSES[c] for c in base.box_classes]
+    assert base.box_scores == [1.0] * len(truth)
+    apple = next(b.bbox for b in truth if b.object.type == "apple")
+    x0, y0, x1, y1 = apple
+    grown = (max(0, x0 - (x1 - x0)), y0, min(obs.intrinsics.width, x1 + (x1 - x0)), y1)  # up to 3x as wide
+    assert 0.3 <= box_iou(grown, apple) < 0.5 and all(box_iou(grown, b.bbox) < 0.5 for b in truth)
+    detections = [Detection("tomato", 0.4, apple), Detection("apple", 0.2, (0, 0, 3, 3)),
+                  Detection("apple", 0.3, grown)]
+    samples = frame_samples(obs, detections=detections)
+    extra = slice(len(base.box_boxes), None)
+    assert samples.box_detected[extra] == [True] * 3
+    background = len(CLASSES)
+    # a tomato box on the apple learns "apple"; a box on no object, background; a box half on the apple, -1
+    assert samples.box_labels[extra] == [CLASSES.index("apple"), background, -1]
+    assert samples.box_classes[extra] == [CLASSES.index(d.cls) for d in detections]
+    assert samples.box_scores[extra] == [d.score for d in detections]
+    expected = box_features(obs.depth, apple, obs.intrinsics, obs.pose)
+    assert expected.shape == (BOX_FEATURES,) and np.array_equal(samples.box_features[len(base.box_boxes)], expected)
+    assert detected_box_labels([apple], [], []) == [background]
+
+
+def test_box_features_give_the_boxes_size_in_metres() -> None:
+    obs = contract_observations()[0]
+    assert obs.ground_truth is not None
+    table = next(b.bbox for b in ground_truth_boxes(obs.ground_truth, 20) if b.object.type == "diningtable")
+    x0, y0, x1, y1 = table
+    values = obs.depth[y0:y1, x0:x1]
+    distance = float(np.median(values[values > 0]))
+    features = box_features(obs.depth, table, obs.intrinsics, obs.pose)
+    assert features[-2] == pytest.approx((x1 - x0) / obs.intrinsics.fx * distance, rel=1e-5)
+    assert features[-1] == pytest.approx((y1 - y0) / obs.intrinsics.fy * distance, rel=1e-5)
 
 
 def test_extraction_with_a_detector_records_it(recordings: dict[str, Path], dataset: Path, tmp_path: Path) -> None:
