@@ -69,9 +69,6 @@ def add_train_parser(sub: Any) -> None:
     parser.add_argument("--operating-precision", type=float, default=None,
                         help="detector, classifier: default score threshold = highest recall at this validation "
                              "precision (default: best F1)")
-    parser.add_argument("--detector", type=Path, default=None,
-                        help="classifier: the detector weights whose boxes it learns to re-classify "
-                             "(default: the shipped datasets/weights/detector.pt)")
     parser.add_argument("--init", type=Path, default=None,
                         help="fine-tune: start from the weights of this checkpoint (same kind; its width wins)")
     parser.add_argument("--no-augment", dest="augment", action="store_false",
@@ -142,8 +139,7 @@ def train_command(args: argparse.Namespace) -> int:
                          width=args.width, threads=args.threads, progress=not args.json,
                          augment=args.augment, save_every_best=args.save_every_best,
                          init=None if args.init is None else str(args.init),
-                         operating_precision=args.operating_precision,
-                         detector=None if args.detector is None else str(args.detector))
+                         operating_precision=args.operating_precision)
     meta = train(args.kind, args.data, args.out, config)
     if args.json:
         print(json.dumps({k: v for k, v in meta.items() if k != "history"}, indent=1))

@@ -239,10 +239,12 @@ def make_detector(weights: str, score_threshold: float | None = None, max_detect
         box_model, box_meta = load_checkpoint(classifier, "classifier")
         learned_on = box_meta.get("detector", {}).get("sha256")
         if learned_on != file_digest(weights):
+            first_stage = (f"--detector learned --detector-arg weights={weights} --detector-arg "
+                           f"score_threshold={box_meta.get('floor')} --detector-arg classifier=none")
             raise ConfigError(f"{classifier}: the box classifier was trained on the boxes of another detector "
                               f"({box_meta.get('detector', {}).get('path')}, SHA-256 {str(learned_on)[:12]}...) than "
-                              f"{weights}; train one for it ('ogamus train classifier --detector {weights}') or run "
-                              f"the detector alone (classifier 'none')")
+                              f"{weights}; extract a dataset with its first stage ({first_stage}), train one on it "
+                              f"('ogamus train classifier'), or run the detector alone (classifier 'none')")
         second = SecondStage(box_model, float(box_meta["alpha"]), float(box_meta["floor"]))
         meta = box_meta
     if score_threshold is None:

@@ -48,7 +48,7 @@ def learned_detector(weights: str | None = None, score_threshold: float | None =
     suppression it was chosen with (``nms_iou``). ``half_scale_min_side``: a second pass on the frame at half
     size adds its boxes at least this long (pixels of the 224 input; None: the one its threshold was chosen
     with, 0: one pass). ``classifier``: weights of the second stage; None: the shipped one with the shipped
-    detector (``weights`` None) and none with other weights; ``"none"``: one stage. ``threads``: torch's,
+    detector weights and none with other weights; ``"none"``: one stage. ``threads``: torch's,
     for the process."""
     from ogamus.learning.inference import make_detector
 
@@ -57,10 +57,12 @@ def learned_detector(weights: str | None = None, score_threshold: float | None =
 
 
 def _classifier(weights: str | None, classifier: str | None) -> str | None:
+    """The second stage's weights: the shipped classifier belongs to the shipped detector only."""
     if classifier == NO_CLASSIFIER:
         return None
     if classifier is None:
-        return default_weights("classifier") if weights is None else None
+        shipped = weights is None or Path(weights).resolve() == Path(default_weights("detector")).resolve()
+        return default_weights("classifier") if shipped else None
     return classifier
 
 

@@ -64,7 +64,6 @@ class TrainConfig:
     init: str | None = None  # start from this checkpoint's weights (same kind; its architecture wins over width)
     # detector, classifier: the default threshold is the one of best recall at this validation precision
     operating_precision: float | None = None
-    detector: str | None = None  # classifier: the detector weights whose boxes it learns (None: the shipped ones)
 
     def __post_init__(self) -> None:
         for name in ("batch_size", "patience", "threads", "width"):
@@ -81,8 +80,7 @@ class TrainConfig:
     def to_dict(self) -> dict[str, Any]:
         return {"epochs": self.epochs, "seed": self.seed, "batch_size": self.batch_size, "lr": self.lr,
                 "weight_decay": self.weight_decay, "patience": self.patience, "width": self.width,
-                "augment": self.augment, "init": self.init, "operating_precision": self.operating_precision,
-                "detector": self.detector}
+                "augment": self.augment, "init": self.init, "operating_precision": self.operating_precision}
 
 
 Batch = tuple[torch.Tensor, ...]

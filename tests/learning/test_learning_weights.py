@@ -37,3 +37,6 @@ def test_the_shipped_classifier_belongs_to_the_shipped_detector() -> None:
     assert meta["detector"]["sha256"] == file_digest(WEIGHTS / "detector.pt")
     detector = DETECTORS.create("learned")
     assert detector.second is not None and detector.score_threshold == meta["score_threshold"]
+    named = DETECTORS.create("learned", weights=str(WEIGHTS / "detector.pt"))  # the shipped file, named
+    assert named.second is not None
+    assert DETECTORS.create("learned", classifier="none").second is None
