@@ -501,15 +501,19 @@ def detector_scores(model: nn.Module, a: dict[str, NDArray[Any]], floor: float =
     return _ranked_scores(_decoded_frames(model, a, floor, max_detections), a)
 
 
+def _rows_by_frame(frame: NDArray[np.integer[Any]], frames: int) -> list[NDArray[np.int64]]:
+    """For each of ``frames`` images, the positions in ``frame`` (one image index per sample) that are its, in order."""
+    order = np.argsort(frame, kind="stable")
+    starts = np.searchsorted(frame[order], np.arange(frames + 1))
+    return [order[starts[f]:starts[f + 1]] for f in range(frames)]
+
+
 def _ranked_scores(frames: Iterable[list[Scored]], a: dict[str, NDArray[Any]]) -> dict[str, Any]:
     """mAP@0.5 and precision/recall at ``SCORE_THRESHOLDS`` of per-frame boxes against an array set's GT boxes."""
     ranked = RankedHits()
     all_scores: list[float] = []
     all_hits: list[bool] = []
-    by_frame = np.argsort(a["frame"], kind="stable")
-    starts = np.searchsorted(a["frame"][by_frame], np.arange(len(a["images"]) + 1))
-    for f, boxes in enumerate(frames):
-        rows = by_frame[starts[f]:starts[f + 1]]
+    for boxes, rows in zip(frames, _rows_by_frame(a["frame"], len(a["images"])), strict=True):
         truth = [(CLASSES[c], tuple(b)) for c, b in zip(a["labels"][rows].tolist(), a["boxes"][rows].tolist(),
                                                           strict=True)]
         found = [(CLASSES[c], s, tuple(round(v) for v in xyxy)) for c, s, xyxy in boxes]
@@ -563,8 +567,9 @@ TRUTH_SHARE = 0.3
 ALPHAS: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75)  # the detector score's weights tried in ``second_stage``
 
 
-def _box_arrays(folder: Path, split: str) -> tuple[dict[str, NDArray[Any]], dict[str, NDArray[Any]]]:
-    """The detector shards (images, GT boxes) and the box classifier's of one dataset folder."""
+def _box_arrays(folder: Path, split: str) -> tuple[dict[str, NDArray[Any]], dict[str, NDArray[Any]], dict[str, Any]]:
+    """The detector shards (images, GT boxes) and the box classifier's of one dataset folder, and the card's
+    entry for the detector whose boxes they hold."""
     card = read_card(folder)
     found = card.detector
     floor = None if found is None else found.get("args", {}).get("score_threshold")
@@ -573,7 +578,7 @@ def _box_arrays(folder: Path, split: str) -> tuple[dict[str, NDArray[Any]], dict
             f"{folder}: the box classifier learns the first stage's boxes down to {CLASSIFIER_FLOOR}; extract with "
             f"'--detector learned --detector-arg score_threshold={CLASSIFIER_FLOOR} --detector-arg classifier=none' "
             f"(this dataset's detector: {found})")
-    return _detector_arrays(folder, split), load_arrays(folder, "boxes", split)
+    return _detector_arrays(folder, split), load_arrays(folder, "boxes", split), found
 
 
 def _box_tensors(images: NDArray[np.uint8], b: dict[str, NDArray[Any]], rows: NDArray[np.int64]) -> Batch:
@@ -613,16 +618,13 @@ def two_stage_scores(probabilities: torch.Tensor, a: dict[str, NDArray[Any]], b:
                      nms_iou: float = DETECTOR_NMS_IOU) -> dict[float, dict[str, Any]]:
     """Per ``alpha``: mAP@0.5 and precision/recall at ``SCORE_THRESHOLDS`` of the two stages, from the detected
     boxes ``rows`` of ``b`` (``probabilities``: the classifier's on them) against the GT boxes of ``a``."""
-    frames = b["frame"][rows]
-    order = np.argsort(frames, kind="stable")
-    starts = np.searchsorted(frames[order], np.arange(len(a["images"]) + 1))
+    groups = _rows_by_frame(b["frame"][rows], len(a["images"]))
     scores = torch.from_numpy(b["scores"][rows].astype(np.float32))
     out: dict[float, dict[str, Any]] = {}
     for alpha in alphas:
         classes, combined = second_stage(scores, probabilities, alpha)
         per_frame = []
-        for f in range(len(a["images"])):
-            mine = order[starts[f]:starts[f + 1]]
+        for mine in groups:
             boxes: list[Scored] = [(int(classes[k]), float(combined[k]), tuple(b["boxes"][rows[k]].tolist()))
                                    for k in mine.tolist()]
             per_frame.append(same_class_suppressed(boxes, nms_iou))
@@ -642,20 +644,23 @@ def train_classifier(data: Path, out: Path, config: TrainConfig) -> dict[str, An
     default score threshold of the two stages together (``operating_threshold``)."""
     generator = _seed_everything(config)
     rng = np.random.default_rng(config.seed)
-    (train_a, train_b), (val_a, val_b) = _box_arrays(data / "train", "train"), _box_arrays(data / "val", "val")
-    detector_card = read_card(data / "val").detector or {}
-    detector_path = Path(detector_card.get("args", {}).get("weights") or default_weights("detector"))
+    train_a, train_b, _ = _box_arrays(data / "train", "train")
+    val_a, val_b, detector_card = _box_arrays(data / "val", "val")
+    detector_path = Path(detector_card["args"].get("weights") or default_weights("detector"))
     if not detector_path.is_file():
         raise DatasetError(f"{data}: extracted with detector weights {detector_path}, which are not there")
     labelled = train_b["labels"] >= 0
     share = np.where(train_b["detected"], DETECTED_SHARE, TRUTH_SHARE)
     train_rows = np.flatnonzero(labelled & (rng.random(len(labelled)) < share))
     val_rows = np.flatnonzero(val_b["detected"] & (val_b["scores"] >= CLASSIFIER_FLOOR))
-    val_labelled = val_rows[val_b["labels"][val_rows] >= 0]
-    if len(train_rows) == 0 or len(val_labelled) == 0:
-        raise DatasetError(f"{data}: no box classifier samples (train {len(train_rows)}, val {len(val_labelled)})")
+    val_labelled = val_b["labels"][val_rows] >= 0
+    if len(train_rows) == 0 or not val_labelled.any():
+        raise DatasetError(f"{data}: no box classifier samples "
+                           f"(train {len(train_rows)}, val {int(val_labelled.sum())})")
     train = _box_tensors(train_a["images"], train_b, train_rows)
-    val = _box_tensors(val_a["images"], val_b, val_labelled)
+    every = _box_tensors(val_a["images"], val_b, val_rows)  # every validation box, for the choice of alpha
+    keep = torch.from_numpy(val_labelled)
+    val = tuple(t[keep] for t in every)  # those that teach, for the loss
     model, _ = _initial_model("classifier", config, lambda: BoxClassifier(len(CLASSES), width=config.width))
 
     def loss_fn(m: nn.Module, batch: Batch) -> torch.Tensor:
@@ -665,7 +670,6 @@ def train_classifier(data: Path, out: Path, config: TrainConfig) -> dict[str, An
     fit = _fit(model, train, val, loss_fn, config, generator, "train classifier", augment=_augment_boxes)
     if not fit["history"]:
         fit["val_loss"] = evaluate_loss(model, val, loss_fn, config.batch_size)
-    every = _box_tensors(val_a["images"], val_b, val_rows)
     probabilities = box_probabilities(model, every[0], every[1])
     right = probabilities.argmax(dim=1) == every[2]
     on_objects = (every[2] >= 0) & (every[2] < len(CLASSES))

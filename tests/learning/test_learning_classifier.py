@@ -35,7 +35,7 @@ def test_second_stage_takes_the_classifiers_class_and_mixes_the_scores() -> None
 
 
 def test_the_box_classifier_memorises_a_tiny_set_of_boxes(box_dataset: Path) -> None:
-    a, b = _box_arrays(box_dataset / "train", "train")
+    a, b, _ = _box_arrays(box_dataset / "train", "train")
     labelled = torch.from_numpy(b["labels"] >= 0).nonzero().squeeze(1)[:48].numpy()
     data = _box_tensors(a["images"], b, labelled)
     assert len(set(data[2].tolist())) >= 2, "the fixture must hold boxes of more than one label"
