@@ -3,7 +3,7 @@
 Protobuf messages use the foxglove schemas so Foxglove shows them natively; everything symbolic is JSON
 (with a shipped JSON Schema). Exact values the foxglove messages cannot carry (yaw and horizon as the
 agent had them, the observation's step and time) go into ``/agent/state``, so reading a recording
-gives back the very ``StepRecord`` the agent emitted, up to JPEG loss on ``rgb``.
+gives back the very ``StepRecord`` the agent emitted (``rgb`` bit for bit where the camera delivered JPEG).
 """
 
 from __future__ import annotations
@@ -188,7 +188,13 @@ def encode_pose(pose: Pose, ns: int) -> bytes:
     return bytes(msg.SerializeToString())
 
 
-def encode_jpeg(rgb: NDArray[np.uint8], quality: int, ns: int) -> bytes:
+def encode_jpeg(rgb: NDArray[np.uint8], quality: int, ns: int, camera_jpeg: bytes | None = None) -> bytes:
+    """The ``/camera/rgb`` message of a frame: the camera's own JPEG when it delivered one (``rgb`` is then
+    its decode, and storing the bytes keeps replay exact), else ``rgb`` encoded at ``quality``."""
+    if camera_jpeg is not None:
+        msg = CompressedImage(frame_id=T.FRAME_CAMERA, data=camera_jpeg, format=T.IMAGE_FORMAT_JPEG)
+        _stamp(msg, ns)
+        return bytes(msg.SerializeToString())
     import cv2
 
     if rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[2] != 3:

@@ -220,8 +220,8 @@ class RecordedObservation(Observation):
     """An ``Observation`` read from a recording. ``rgb`` decodes its JPEG on first access, then stays.
 
     Still a frozen dataclass instance (``dataclasses.fields``, ``replace`` and pickling work; ``replace``
-    decodes the image). ``rgb_loaded`` says whether the decode has happened; ``jpeg`` gives the
-    ``/camera/rgb`` message bytes as recorded (None when that topic was not read).
+    decodes the image). ``rgb_loaded`` says whether the decode has happened; ``rgb_jpeg`` (also ``jpeg``)
+    holds the JPEG as recorded (None when that topic was not read), so re-recording keeps the same bytes.
     """
 
     @classmethod
@@ -233,6 +233,7 @@ class RecordedObservation(Observation):
             "step": step, "time": time, "depth": depth, "intrinsics": intrinsics, "pose": pose,
             "world_pose": world_pose, "last_action": last_action, "last_result": last_result,
             "ground_truth": ground_truth, "_rgb_message": rgb_message,
+            "rgb_jpeg": None if rgb_message is None else bytes(CompressedImage.FromString(rgb_message).data),
         }
         if rgb_message is None:
             values["rgb"] = _EMPTY_RGB
@@ -256,8 +257,7 @@ class RecordedObservation(Observation):
 
     @property
     def jpeg(self) -> bytes | None:
-        message = self.__dict__.get("_rgb_message")
-        return None if message is None else bytes(CompressedImage.FromString(message).data)
+        return self.rgb_jpeg
 
 
 # --------------------------------------------------------------------------- metadata parsing

@@ -155,7 +155,7 @@ class StepEncoder:
         out.append((T.TOPIC_TF, codec.encode_tf(obs.pose, ns)))
         out.append((T.TOPIC_POSE, codec.encode_pose(obs.pose, ns)))
         out.append(_json(T.TOPIC_STATE, codec.state_payload(record)))
-        out.append((T.TOPIC_RGB, codec.encode_jpeg(obs.rgb, self.jpeg_quality, ns)))
+        out.append((T.TOPIC_RGB, codec.encode_jpeg(obs.rgb, self.jpeg_quality, ns, obs.rgb_jpeg)))
         out.append((T.TOPIC_DEPTH, codec.encode_depth(obs.depth, ns)))
         out.append(_json(T.TOPIC_DETECTIONS, {"step": step, "detections": [d.to_dict() for d in record.detections]}))
         out.append((T.TOPIC_ANNOTATIONS, codec.encode_annotations(record.detections, ns)))

@@ -15,8 +15,9 @@ def add_replay_parser(sub: Any) -> None:
         description="Feed recorded observations through the perception pipeline again (the agent's own code), "
                     "write the re-analysed belief to a new MCAP and print how it differs from the logged one, "
                     "with predicate precision/recall of both against the recorded ground truth. Replaying with the "
-                    "recording's own plug-ins reproduces its belief exactly (depth is stored losslessly); RGB is "
-                    "stored as JPEG, so a detector that reads RGB sees slightly different pixels than live.")
+                    "recording's own plug-ins reproduces its belief exactly, also for detectors that read pixels: "
+                    "depth is stored as the millimetres the agent saw, RGB as the very JPEG the simulator's camera "
+                    "delivered (a recording of another Env whose frames were not JPEG is re-encoded, hence lossy).")
     parser.add_argument("source", type=Path, metavar="FILE.mcap|DIR", help="a recording, or a directory of them")
     parser.add_argument("--detector", default=None,
                         help="registered name or module:attr (default: the one that made the recording)")

@@ -8,9 +8,10 @@ belief from step to step, exactly as ``Agent.run`` does. With the plug-ins that 
   (``ogamus.core.quantize_depth``), so the decoded depth is the array the agent perceived;
 * pose, intrinsics, the last action and its result, and ground truth (objects, atoms, instance mask)
   round-trip exactly through ``/agent/state``, ``/camera/calibration`` and ``/ground_truth/*``;
-* RGB is JPEG, hence **lossy**: a detector that reads ``observation.rgb`` (a learned one) sees
-  slightly different pixels than live, and its replayed detections can differ from the logged ones.
-  The ``gt`` and ``noisy-gt`` detectors and the shipped predictors do not read RGB.
+* RGB is the JPEG the simulator's camera delivered (``Observation.rgb_jpeg``; the agent perceives its
+  decode), stored byte for byte, so a detector that reads ``observation.rgb`` (a learned one) sees the
+  pixels it saw live. Only frames of an ``Env`` that delivers raw RGB are JPEG-encoded by the recorder,
+  and a pixel-reading plug-in's replay of those is lossy.
 
 A plug-in that raises stops the run with a ``ReplayStepError`` naming the recording and the step,
 or (``on_error="skip"``) the step is skipped: its belief is the previous one, its detections empty,

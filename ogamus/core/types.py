@@ -299,6 +299,9 @@ class Observation:
     last_action: Action | None = None  # the action executed just before this observation
     last_result: ActionResult | None = None
     ground_truth: GroundTruth | None = None
+    # The JPEG that ``rgb`` is the decode of, when the camera delivers JPEG (the simulator does): a recorder
+    # stores these very bytes, so whoever reads the recording sees the pixels the agent saw, bit for bit.
+    rgb_jpeg: bytes | None = None
 
 
 # --------------------------------------------------------------------------- perception and belief

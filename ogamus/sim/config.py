@@ -34,6 +34,9 @@ class SimConfig:
     target_tolerance: float = 0.15  # how far from a target point an object may be and still be meant
     viewing_pixels: int = 20  # visible pixels for (viewing o)
     nav_resolution: float = 0.05
+    # The camera delivers JPEG at this quality and the agent sees its decode (None: raw frames). A recording
+    # then holds exactly what the agent saw, so replay of a detector that reads pixels is exact.
+    rgb_jpeg_quality: int | None = 85
 
     def __post_init__(self) -> None:
         problems = []
@@ -57,6 +60,9 @@ class SimConfig:
                 problems.append(f"{name} must be positive, got {value}")
         if self.max_horizon > 89.0:
             problems.append(f"max_horizon must be below 90 degrees, got {self.max_horizon}")
+        if self.rgb_jpeg_quality is not None and not (
+                isinstance(self.rgb_jpeg_quality, int) and 1 <= self.rgb_jpeg_quality <= 100):
+            problems.append(f"rgb_jpeg_quality must be None or an integer in [1, 100], got {self.rgb_jpeg_quality!r}")
         if self.viewing_pixels < 1:
             problems.append(f"viewing_pixels must be at least 1, got {self.viewing_pixels}")
         if problems:

@@ -41,6 +41,7 @@ from ogamus.core.types import (
     Vec3,
     quantize_depth,
 )
+from ogamus.sim.camera import jpeg_frame
 from ogamus.sim.config import SimConfig
 from ogamus.sim.errors import EnvStateError
 from ogamus.sim.geometry import Frame
@@ -485,10 +486,13 @@ class HouseholdEnv:
         if cfg.ground_truth:
             objects = self._gt_objects()
             truth = GroundTruth(mask, objects, self._atoms(objects))
+        jpeg = None
+        if cfg.rgb_jpeg_quality is not None:
+            rgb, jpeg = jpeg_frame(rgb, cfg.rgb_jpeg_quality)
         return Observation(
             step=self._step, time=round(self._step * cfg.step_period, 9), rgb=rgb, depth=quantize_depth(depth),
             intrinsics=self.intrinsics(), pose=self._map_pose(), world_pose=world_pose, last_action=action,
-            last_result=result, ground_truth=truth)
+            last_result=result, ground_truth=truth, rgb_jpeg=jpeg)
 
     def _gt_objects(self) -> tuple[GTObject, ...]:
         state, _ = self._require()
