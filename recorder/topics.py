@@ -109,6 +109,7 @@ METADATA_CONFIG: Final = "ogamus.config"  # detector/predictor/explorer names an
 METADATA_RESULT: Final = "ogamus.result"  # {"status", "json"}: EpisodeResult.to_dict() at the end
 METADATA_STEPS: Final = "ogamus.steps"  # {"count", "json"}: [[step, log_time_ns], ...] for seeking
 METADATA_RECOVERY: Final = "ogamus.recovery"  # written by recover(): what was kept and what was lost
+METADATA_BRANCH: Final = "ogamus.branch"  # {"source", "at", "json"}: a what-if branch's origin (ogamus branch)
 
 STATUS_RUNNING: Final = "running"
 STATUS_FINISHED: Final = "finished"

@@ -9,7 +9,7 @@ each step is one ZSTD chunk, and a run killed at any moment leaves every flushed
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from functools import cache
 from pathlib import Path
 from types import TracebackType
@@ -189,13 +189,15 @@ class EpisodeWriter:
 
     def __init__(self, path: str | os.PathLike[str], info: EpisodeInfo, *,
                  jpeg_quality: int = DEFAULT_JPEG_QUALITY, record_ground_truth: bool = True,
-                 chunk_size: int = DEFAULT_CHUNK_SIZE) -> None:
+                 chunk_size: int = DEFAULT_CHUNK_SIZE,
+                 extra_metadata: Sequence[tuple[str, Mapping[str, str]]] = ()) -> None:
         if not isinstance(jpeg_quality, int) or not 1 <= jpeg_quality <= 100:
             raise ValueError(f"jpeg_quality must be an integer in [1, 100], got {jpeg_quality!r}")
         if chunk_size < 1024:
             raise ValueError(f"chunk_size must be at least 1024 bytes (one step per chunk), got {chunk_size}")
         self.path = Path(path)
         self.info = info
+        self.extra_metadata = [(name, dict(record)) for name, record in extra_metadata]  # e.g. a branch's origin
         self.chunk_size = chunk_size
         self._encoder = StepEncoder(jpeg_quality, record_ground_truth)
         self._file: IO[bytes] | None = None
@@ -208,7 +210,7 @@ class EpisodeWriter:
     def open(self) -> EpisodeWriter:
         if self.status != "new":
             raise RecordingError(f"{self.path}: EpisodeWriter.open() called twice (status {self.status})")
-        metadata = episode_metadata(self.info)  # validates the config before the file exists
+        metadata = episode_metadata(self.info) + self.extra_metadata  # validates the config before the file exists
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.path, "wb")  # noqa: SIM115 - held until finish/abort
         try:

@@ -115,6 +115,20 @@ class AgentConfig:
 
 
 @dataclass(frozen=True)
+class BranchPoint:
+    """From step ``at`` on, perception and exploration use ``config``'s plug-ins (detector, predictor,
+    explorer); the steps before run with the agent's own. The belief, map, plan and every other piece of
+    executive state at ``at`` are therefore those the original run had (a what-if branch of an episode)."""
+
+    at: int
+    config: AgentConfig
+
+    def __post_init__(self) -> None:
+        if self.at < 0:
+            raise ConfigError(f"a branch point is a step index >= 0, got {self.at}")
+
+
+@dataclass(frozen=True)
 class AgentOutcome:
     """What the agent itself knows at the end of an episode (metrics need ground truth: see eval)."""
 
@@ -151,15 +165,8 @@ class Agent:
 
     def __init__(self, config: AgentConfig) -> None:
         self.config = config
-        self.pipeline = PerceptionPipeline.from_names(
-            detector=config.detector, predictor=config.predictor,
-            detector_args=dict(config.detector_args), predictor_args=dict(config.predictor_args),
-            config=config.pipeline_config(),
-        )
+        self.pipeline = _pipeline(config)
         self.planner = PLANNERS.create(config.planner)
-
-    def episode_info(self, spec: EpisodeSpec, domain_text: str, simulator: str, code_version: str) -> EpisodeInfo:
-        return EpisodeInfo(spec, domain_text, self.config.to_dict(), code_version, simulator)
 
     def run(
         self,
@@ -169,8 +176,12 @@ class Agent:
         observers: Sequence[Observer] = (),
         info: EpisodeInfo | None = None,
         on_progress: Callable[[int], None] | None = None,
+        branch: BranchPoint | None = None,
     ) -> AgentOutcome:
         from ogamus import __version__
+
+        # built before the episode starts, so a plug-in that cannot be built fails before any step
+        branch_pipeline = None if branch is None else _pipeline(branch.config)
 
         domain = load_domain(spec.domain)
         goal = Goal.parse(spec.goal)
@@ -178,16 +189,24 @@ class Agent:
         episode = _Episode(self, domain, goal, spec)
         observation = env.reset(spec)
         simulator = str(getattr(env, "description", f"{type(env).__module__}.{type(env).__name__}"))
-        info = info or self.episode_info(spec, domain.text, simulator, __version__)
+        if info is None:  # a branch's recording names the plug-ins its outcome is due to
+            info = EpisodeInfo(spec, domain.text, (self.config if branch is None else branch.config).to_dict(),
+                               __version__, simulator)
         for observer in observers:
             observer.on_episode_start(info)
         belief = Belief()
         stopped, reason = False, "budget"
         steps = 0
         clock = _StageClock()
+        pipeline = self.pipeline
         for t in range(spec.max_steps):
+            if branch is not None and branch_pipeline is not None and t == branch.at:
+                pipeline = branch_pipeline
+                if (branch.config.explorer, branch.config.explorer_args) != (self.config.explorer,
+                                                                             self.config.explorer_args):
+                    episode.use_explorer(branch.config)
             with clock("perception"):
-                perception = self.pipeline.perceive(observation, belief)
+                perception = pipeline.perceive(observation, belief)
             belief = perception.belief
             with clock("mapping"):
                 grid_changed = episode.update_map(observation)
@@ -247,8 +266,7 @@ class _Episode:
         self.spec = spec
         self.grid = OccupancyMap(self.config.map)
         self.navigator = Navigator()
-        self.explorer = EXPLORERS.create(self.config.explorer, **dict(self.config.explorer_args))
-        self.explorer.reset()
+        self.use_explorer(self.config)
         self.rng = np.random.default_rng([self.config.seed, _stable_hash(spec.episode)])
         self.cache = PlanCache()
         self.plan: list[PlanStep] = []
@@ -271,6 +289,12 @@ class _Episode:
         self.failed_from: dict[str, tuple[float, float]] = {}  # where the agent stood when it gave up on an object
         self.pose: tuple[float, float] = (0.0, 0.0)
         self.camera_height = 1.5
+
+    def use_explorer(self, config: AgentConfig) -> None:
+        """Explore with ``config``'s explorer from now on. It starts fresh: goals an earlier explorer marked
+        unreachable are not carried over."""
+        self.explorer = EXPLORERS.create(config.explorer, **dict(config.explorer_args))
+        self.explorer.reset()
 
     # ----------------------------------------------------------------- perception side
 
@@ -715,6 +739,14 @@ _PRIMITIVES: dict[str, ActionKind] = {
     "open": ActionKind.OPEN,
     "close": ActionKind.CLOSE,
 }
+
+
+def _pipeline(config: AgentConfig) -> PerceptionPipeline:
+    return PerceptionPipeline.from_names(
+        detector=config.detector, predictor=config.predictor,
+        detector_args=dict(config.detector_args), predictor_args=dict(config.predictor_args),
+        config=config.pipeline_config(),
+    )
 
 
 def _approach_radius(target: ObjectBelief, camera_height: float, limit: float, exploring: bool = False) -> float:

@@ -162,6 +162,15 @@ def _drop_incomplete_last_line(path: Path) -> None:
 # --------------------------------------------------------------------------- a worker
 
 
+class WorkItem(Protocol):
+    """A unit of work other than a suite's episode (a what-if branch, ...): it runs with the worker's state."""
+
+    def run_in(self, state: WorkerState) -> Any: ...
+
+
+Work = Job | WorkItem  # what a backend runs: suite episodes (-> JobOutcome) and other work items
+
+
 class WorkerState:
     """A worker's long-lived resources: one simulator, one agent per row, one recorder per row."""
 
@@ -172,21 +181,29 @@ class WorkerState:
         self._recorders: dict[str, Any] = {}
         self._imported: set[str] = set()
 
+    def run_work(self, work: Work) -> Any:
+        return self.run(work) if isinstance(work, Job) else work.run_in(self)
+
+    def import_plugins(self, modules: Sequence[str]) -> None:
+        """Import the modules that register plug-ins, once per worker."""
+        from ogamus.eval.suite import import_plugins
+
+        missing = [m for m in modules if m not in self._imported]
+        import_plugins(missing)
+        self._imported.update(missing)
+
     def run(self, job: Job) -> JobOutcome:
         from ogamus.agent.agent import Agent
         from ogamus.eval.baselines import build_agent
         from ogamus.eval.runner import run_episode
-        from ogamus.eval.suite import import_plugins
 
         start = time.perf_counter()
         recorder = None
         try:
-            missing = [m for m in job.plugins if m not in self._imported]
-            import_plugins(missing)
-            self._imported.update(missing)
+            self.import_plugins(job.plugins)
             agent = self._agent(job, build_agent)
             recorder = self._recorder(job)
-            env = self._environment()
+            env = self.environment()
             observers = [recorder] if recorder is not None else []
             # run_episode is typed for the OGAMUS agent; any EpisodeAgent has what it uses (run, config)
             result = run_episode(cast(Agent, agent), env, job.spec, observers)
@@ -197,7 +214,7 @@ class WorkerState:
                     recorder.abort("episode raised: see errors.jsonl")
                 except (OgamusError, OSError) as exc:
                     error += f"\n(finishing its recording failed too: {type(exc).__name__}: {exc})"
-            error += self._reset_environment()
+            error += self.reset_environment()
             return self._outcome(job, None, error=error, wall_seconds=time.perf_counter() - start)
         recording = None
         if recorder is not None and recorder.last_file is not None:
@@ -227,14 +244,15 @@ class WorkerState:
             self._recorders[directory] = EpisodeRecorder(directory, run_config=run_config).open()
         return self._recorders[directory]
 
-    def _environment(self) -> Any:
+    def environment(self) -> Any:
+        """The worker's simulator (made on first use, kept across jobs)."""
         if self._env is None:
             from ogamus.sim import HouseholdEnv, SimConfig
 
             self._env = HouseholdEnv(SimConfig())
         return self._env
 
-    def _reset_environment(self) -> str:
+    def reset_environment(self) -> str:
         """After an episode raised the simulator may be half-way through something: the next job gets a fresh one.
 
         Returns a note when closing the old one failed too ("" otherwise), for the error report.
@@ -252,7 +270,7 @@ class WorkerState:
         for recorder in self._recorders.values():
             recorder.close()
         self._recorders.clear()
-        note = self._reset_environment()
+        note = self.reset_environment()
         if note:
             raise EvalRunError(note.strip())
 
@@ -286,7 +304,7 @@ def _init_pool_worker(labels: multiprocessing.queues.Queue[str]) -> None:
     atexit.register(_PROCESS_STATE.close)
 
 
-def run_job_in_worker(job: Job) -> JobOutcome:
+def run_job_in_worker(job: Work) -> Any:
     """The job function of pool and Ray workers: uses (and on first use creates) the process's state."""
     global _PROCESS_STATE
     if _PROCESS_STATE is None:  # a Ray worker: no initializer runs there
@@ -294,7 +312,7 @@ def run_job_in_worker(job: Job) -> JobOutcome:
 
         _PROCESS_STATE = WorkerState(f"{socket.gethostname()}-{os.getpid()}")
         atexit.register(_PROCESS_STATE.close)
-    return _PROCESS_STATE.run(job)
+    return _PROCESS_STATE.run_work(job)
 
 
 # --------------------------------------------------------------------------- backends
@@ -304,8 +322,8 @@ class Backend(Protocol):
     name: str
     workers: int
 
-    def run(self, jobs: Sequence[Job]) -> Iterator[JobOutcome]:
-        """Outcomes in the order the jobs finish."""
+    def run(self, jobs: Sequence[Work]) -> Iterator[Any]:
+        """Outcomes in the order the jobs finish (a ``JobOutcome`` per ``Job``)."""
         ...
 
 
@@ -313,11 +331,11 @@ class InProcess:
     name = "in-process"
     workers = 1
 
-    def run(self, jobs: Sequence[Job]) -> Iterator[JobOutcome]:
+    def run(self, jobs: Sequence[Work]) -> Iterator[Any]:
         state = WorkerState("0")
         try:
             for job in jobs:
-                yield state.run(job)
+                yield state.run_work(job)
         finally:
             state.close()
 
@@ -332,7 +350,7 @@ class LocalPool:
             raise ConfigError(f"workers must be a positive integer, got {workers!r}")
         self.workers = workers
 
-    def run(self, jobs: Sequence[Job]) -> Iterator[JobOutcome]:
+    def run(self, jobs: Sequence[Work]) -> Iterator[Any]:
         import multiprocessing
 
         if not jobs:
@@ -345,7 +363,7 @@ class LocalPool:
         executor = ProcessPoolExecutor(max_workers=count, mp_context=context, initializer=_init_pool_worker,
                                        initargs=(labels,))
         try:
-            pending: set[Future[JobOutcome]] = {executor.submit(run_job_in_worker, job) for job in jobs}
+            pending: set[Future[Any]] = {executor.submit(run_job_in_worker, job) for job in jobs}
             while pending:
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for future in done:
@@ -373,7 +391,7 @@ class RayPool:
         self.num_cpus = num_cpus
         self.workers = num_cpus or 0  # known once connected
 
-    def run(self, jobs: Sequence[Job]) -> Iterator[JobOutcome]:
+    def run(self, jobs: Sequence[Work]) -> Iterator[Any]:
         ray = _import_ray()
         if not jobs:
             return
@@ -495,6 +513,7 @@ def run_jobs(
     with tqdm(total=len(todo), disable=not progress or not todo, unit="episode", desc="eval", leave=False) as bar:
         stream = backend.run(todo)
         try:
+            outcome: JobOutcome
             for outcome in stream:
                 ran += 1
                 store.append(outcome)

@@ -20,7 +20,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-from ogamus.agent.agent import Agent, AgentOutcome
+from ogamus.agent.agent import Agent, AgentOutcome, BranchPoint
 from ogamus.core.types import (
     Action,
     ActionResult,
@@ -96,13 +96,17 @@ def run_episode(
     spec: EpisodeSpec,
     observers: Sequence[Observer] = (),
     on_progress: Callable[[int], None] | None = None,
+    branch: BranchPoint | None = None,
 ) -> EpisodeResult:
     """One episode: the agent acts, ground truth judges. Observers see start, every step and the result."""
     goal = Goal.parse(spec.goal)
     score = PerceptionScore(min_sightings=agent.config.min_sightings)
     measured = _MeasuredEnv(env, goal)
     all_observers = [*observers, score]
-    outcome = agent.run(measured, spec, observers=all_observers, on_progress=on_progress)
+    if branch is None:  # a baseline's run() need not know the argument: only the OGAMUS agent branches
+        outcome = agent.run(measured, spec, observers=all_observers, on_progress=on_progress)
+    else:
+        outcome = agent.run(measured, spec, observers=all_observers, on_progress=on_progress, branch=branch)
     result = score_episode(spec, goal, outcome, measured, score)
     for observer in all_observers:
         observer.on_episode_end(result)
