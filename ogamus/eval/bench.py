@@ -19,7 +19,8 @@ EPISODES_PER_TASK = 2
 
 
 def bench_eval(args: argparse.Namespace) -> dict[str, Any]:
-    from ogamus.eval.pool import LocalPool, run_jobs
+    from ogamus.core.workers import LocalPool
+    from ogamus.eval.pool import run_jobs
     from ogamus.eval.suite import load_suite
 
     max_steps = args.steps or 30

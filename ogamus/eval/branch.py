@@ -38,6 +38,8 @@ from ogamus.core.types import (
     Observation,
     StepRecord,
 )
+from ogamus.core.workers import Worker
+from ogamus.eval.pool import eval_state
 from ogamus.mapping import MapConfig
 from recorder import topics as T
 from recorder.reader import EpisodeReader
@@ -377,8 +379,9 @@ class BranchJob:
     plugins: BranchPlugins = BranchPlugins()
     modules: tuple[str, ...] = DEFAULT_PLUGIN_MODULES
 
-    def run_in(self, state: Any) -> dict[str, Any]:
+    def run_in(self, worker: Worker) -> dict[str, Any]:
         """The branch's ``BranchOutcome.to_dict()``, or ``{"source", "output", "at", "error"}``."""
+        state = eval_state(worker)
         try:
             state.import_plugins(self.modules)
             reused = finished_branch(Path(self.source), Path(self.output), self.at, self.plugins)

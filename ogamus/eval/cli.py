@@ -46,7 +46,8 @@ def add_eval_parser(sub: Any) -> None:
 
 
 def eval_command(args: argparse.Namespace) -> int:
-    from ogamus.eval.pool import ResultStore, make_backend, plan, run_jobs
+    from ogamus.core.workers import make_backend
+    from ogamus.eval.pool import ResultStore, plan, run_jobs
     from ogamus.eval.report import render_markdown, write_report
     from ogamus.eval.suite import load_suite
 

@@ -1,18 +1,15 @@
-"""Running a suite's jobs: in this process, in a local process pool, or as Ray tasks; resumable.
+"""Running a suite's jobs on a backend of ``ogamus.core.workers``; resumable.
 
-Every episode is an independent ``Job``. A worker keeps one ``HouseholdEnv`` (and one agent per row)
-alive across the jobs it runs, so scenes are rebuilt only when they change. Results come back as
-they finish and the parent appends one JSON line per finished episode to ``results.jsonl`` in the
-output directory (flushed and synced at once), so a killed run loses at most the episodes in flight;
-running again skips every job whose line exists with the same fingerprint (row behaviour + episode).
-An episode that raises is written to ``errors.jsonl`` instead and runs again next time.
+Every episode is an independent ``Job`` (a ``Work`` unit). A worker keeps one ``WorkerState`` — one
+``HouseholdEnv``, one agent per row, one recorder per row directory — alive across the jobs it runs, so
+scenes are rebuilt only when they change. Results come back as they finish and the parent appends one
+JSON line per finished episode to ``results.jsonl`` in the output directory (flushed and synced at once),
+so a killed run loses at most the episodes in flight; running again skips every job whose line exists
+with the same fingerprint (row behaviour + episode). An episode that raises is written to
+``errors.jsonl`` instead and runs again next time.
 
-Backends (one protocol, ``Backend.run(jobs) -> Iterator[JobOutcome]``):
-
-* ``InProcess()``: one worker, this process (``--workers 1``; handy under a debugger).
-* ``LocalPool(workers)``: ``spawn`` processes (pybullet and forked state do not mix).
-* ``RayPool(address)``: the same job function as Ray tasks (``pip install 'ogamus[ray]'``); ``"local"``
-  starts a private local instance. Every node needs ogamus installed (or a Ray ``runtime_env``).
+Backends: ``InProcess()`` (``--workers 1``; handy under a debugger), ``LocalPool(workers)``, ``RayPool``
+(``pip install 'ogamus[ray]'``); see ``ogamus.core.workers``.
 
 Recording: with ``record=DIR`` every worker writes ``DIR/<row>/worker-<id>/`` with its own manifest,
 so parallel workers never share one (``ogamus replay`` reads each of those folders).
@@ -20,27 +17,30 @@ so parallel workers never share one (``ogamus replay`` reads each of those folde
 
 from __future__ import annotations
 
-import importlib
 import json
 import os
-import socket
 import time
 import traceback
-from collections.abc import Iterator, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Protocol, cast
+from typing import TYPE_CHECKING, Any, cast
 
 from ogamus.core.errors import ConfigError, OgamusError
 from ogamus.core.types import EpisodeResult
+from ogamus.core.workers import Backend, InProcess, Worker
 from ogamus.eval.suite import Job, Suite
 
 if TYPE_CHECKING:
-    import multiprocessing.queues
-
     from ogamus.eval.baselines import EpisodeAgent
+
+EVAL_RESOURCE = "eval"  # the name of a worker's WorkerState among its resources
+
+
+def eval_state(worker: Worker) -> WorkerState:
+    """The worker's eval resources (simulator, agents, recorders), made on first use."""
+    state: WorkerState = worker.resource(EVAL_RESOURCE, WorkerState)
+    return state
 
 RESULTS_NAME = "results.jsonl"
 ERRORS_NAME = "errors.jsonl"
@@ -162,15 +162,6 @@ def _drop_incomplete_last_line(path: Path) -> None:
 # --------------------------------------------------------------------------- a worker
 
 
-class WorkItem(Protocol):
-    """A unit of work other than a suite's episode (a what-if branch, ...): it runs with the worker's state."""
-
-    def run_in(self, state: WorkerState) -> Any: ...
-
-
-Work = Job | WorkItem  # what a backend runs: suite episodes (-> JobOutcome) and other work items
-
-
 class WorkerState:
     """A worker's long-lived resources: one simulator, one agent per row, one recorder per row."""
 
@@ -180,9 +171,6 @@ class WorkerState:
         self._agents: dict[str, EpisodeAgent] = {}
         self._recorders: dict[str, Any] = {}
         self._imported: set[str] = set()
-
-    def run_work(self, work: Work) -> Any:
-        return self.run(work) if isinstance(work, Job) else work.run_in(self)
 
     def import_plugins(self, modules: Sequence[str]) -> None:
         """Import the modules that register plug-ins, once per worker."""
@@ -273,174 +261,6 @@ class WorkerState:
         note = self.reset_environment()
         if note:
             raise EvalRunError(note.strip())
-
-
-# one per worker process of a pool (never used in the parent): the process's simulator and agents
-_PROCESS_STATE: WorkerState | None = None
-
-
-def exit_with_parent(poll_seconds: float = 1.0) -> None:
-    """From now on, end this process soon after its parent is gone. A pool worker whose eval was killed
-    (SIGTERM, SIGKILL: no ``finally`` runs there) would otherwise run on, taking the cores, unseen. Its
-    episode's recording is left unfinished, as after any crash (``ogamus inspect --recover``)."""
-    import threading
-
-    parent = os.getppid()
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(poll_seconds)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
-
-
-def _init_pool_worker(labels: multiprocessing.queues.Queue[str]) -> None:
-    import atexit
-
-    exit_with_parent()
-    global _PROCESS_STATE
-    _PROCESS_STATE = WorkerState(labels.get(timeout=60))
-    atexit.register(_PROCESS_STATE.close)
-
-
-def run_job_in_worker(job: Work) -> Any:
-    """The job function of pool and Ray workers: uses (and on first use creates) the process's state."""
-    global _PROCESS_STATE
-    if _PROCESS_STATE is None:  # a Ray worker: no initializer runs there
-        import atexit
-
-        _PROCESS_STATE = WorkerState(f"{socket.gethostname()}-{os.getpid()}")
-        atexit.register(_PROCESS_STATE.close)
-    return _PROCESS_STATE.run_work(job)
-
-
-# --------------------------------------------------------------------------- backends
-
-
-class Backend(Protocol):
-    name: str
-    workers: int
-
-    def run(self, jobs: Sequence[Work]) -> Iterator[Any]:
-        """Outcomes in the order the jobs finish (a ``JobOutcome`` per ``Job``)."""
-        ...
-
-
-class InProcess:
-    name = "in-process"
-    workers = 1
-
-    def run(self, jobs: Sequence[Work]) -> Iterator[Any]:
-        state = WorkerState("0")
-        try:
-            for job in jobs:
-                yield state.run_work(job)
-        finally:
-            state.close()
-
-
-class LocalPool:
-    """``workers`` spawned processes; each keeps its simulator across jobs."""
-
-    name = "local-pool"
-
-    def __init__(self, workers: int) -> None:
-        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-            raise ConfigError(f"workers must be a positive integer, got {workers!r}")
-        self.workers = workers
-
-    def run(self, jobs: Sequence[Work]) -> Iterator[Any]:
-        import multiprocessing
-
-        if not jobs:
-            return
-        context = multiprocessing.get_context("spawn")
-        labels: multiprocessing.queues.Queue[str] = context.Queue()
-        count = min(self.workers, len(jobs))
-        for i in range(count):
-            labels.put(str(i))
-        executor = ProcessPoolExecutor(max_workers=count, mp_context=context, initializer=_init_pool_worker,
-                                       initargs=(labels,))
-        try:
-            pending: set[Future[Any]] = {executor.submit(run_job_in_worker, job) for job in jobs}
-            while pending:
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for future in done:
-                    try:
-                        outcome = future.result()
-                    except BrokenProcessPool as exc:
-                        raise EvalRunError(
-                            f"a worker process died ({exc}); the episodes finished so far are kept, run the same "
-                            f"command again to resume"
-                        ) from exc
-                    yield outcome
-        finally:
-            executor.shutdown(wait=True, cancel_futures=True)
-
-
-class RayPool:
-    """The jobs as Ray tasks on the cluster at ``address`` (``"local"``: start a private local instance)."""
-
-    name = "ray"
-
-    def __init__(self, address: str, num_cpus: int | None = None) -> None:
-        if not address:
-            raise ConfigError("--ray needs a cluster address such as 'ray://head:10001', 'auto' or 'local'")
-        self.address = address
-        self.num_cpus = num_cpus
-        self.workers = num_cpus or 0  # known once connected
-
-    def run(self, jobs: Sequence[Work]) -> Iterator[Any]:
-        ray = _import_ray()
-        if not jobs:
-            return
-        started = False
-        if not ray.is_initialized():
-            kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
-            if self.address == "local":
-                kwargs["num_cpus"] = self.num_cpus
-            else:
-                kwargs["address"] = self.address
-            ray.init(**kwargs)
-            started = True
-        try:
-            self.workers = int(ray.cluster_resources().get("CPU", 0))
-            remote = ray.remote(num_cpus=1, max_retries=0)(run_job_in_worker)
-            pending = [remote.remote(job) for job in jobs]
-            while pending:
-                done, pending = ray.wait(pending, num_returns=1)
-                for ref in done:
-                    try:
-                        outcome = ray.get(ref)
-                    except ray.exceptions.RayError as exc:
-                        raise EvalRunError(
-                            f"a Ray task failed outside the episode ({type(exc).__name__}: {exc}); the episodes "
-                            f"finished so far are kept, run the same command again to resume"
-                        ) from exc
-                    yield outcome
-        finally:
-            if started:
-                ray.shutdown()
-
-
-def _import_ray() -> Any:
-    try:
-        return importlib.import_module("ray")
-    except ImportError as exc:
-        raise ConfigError(f"--ray needs the optional dependency ray: pip install 'ogamus[ray]' ({exc})") from exc
-
-
-def make_backend(workers: int | None = None, ray_address: str | None = None) -> Backend:
-    """``--workers N`` / ``--ray ADDRESS`` to a backend: one worker runs here, more in a spawned pool."""
-    if ray_address is not None:
-        if workers is not None:
-            raise ConfigError("give either --workers N (local processes) or --ray ADDRESS, not both")
-        return RayPool(ray_address)
-    count = workers if workers is not None else max(1, os.cpu_count() or 1)
-    if count == 1:
-        return InProcess()
-    return LocalPool(count)
 
 
 # --------------------------------------------------------------------------- running a suite

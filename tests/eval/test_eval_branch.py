@@ -10,6 +10,7 @@ import pytest
 
 from ogamus.agent.agent import Agent, AgentConfig
 from ogamus.core.types import Action, ActionResult, EpisodeSpec, Observation, SceneSpec
+from ogamus.core.workers import InProcess
 from ogamus.eval.branch import (
     BranchError,
     BranchJob,
@@ -21,7 +22,6 @@ from ogamus.eval.branch import (
     results_equal,
     summarise,
 )
-from ogamus.eval.pool import InProcess
 from ogamus.eval.runner import run_episode
 from ogamus.sim import HouseholdEnv, SimConfig
 from recorder import EpisodeRecorder

@@ -7,16 +7,8 @@ from eval_helpers import ROWS, write_suite
 
 from ogamus.core.errors import ConfigError
 from ogamus.core.types import Detection, Observation
-from ogamus.eval.pool import (
-    EvalRunError,
-    InProcess,
-    JobOutcome,
-    LocalPool,
-    ResultStore,
-    make_backend,
-    plan,
-    run_jobs,
-)
+from ogamus.core.workers import InProcess, LocalPool, make_backend
+from ogamus.eval.pool import EvalRunError, JobOutcome, ResultStore, plan, run_jobs
 from ogamus.eval.suite import Job, load_suite
 
 
@@ -147,7 +139,7 @@ def test_recordings_go_to_one_folder_per_row_and_worker(tmp_path: Path) -> None:
 PARENT_SCRIPT = """
 import multiprocessing, os, sys, time
 from concurrent.futures import ProcessPoolExecutor
-from ogamus.eval.pool import exit_with_parent
+from ogamus.core.workers import exit_with_parent
 
 def watched() -> None:
     exit_with_parent(poll_seconds=0.1)

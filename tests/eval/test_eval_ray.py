@@ -3,7 +3,8 @@ from pathlib import Path
 import pytest
 from eval_helpers import write_suite
 
-from ogamus.eval.pool import InProcess, RayPool, run_jobs
+from ogamus.core.workers import InProcess, RayPool
+from ogamus.eval.pool import run_jobs
 from ogamus.eval.suite import load_suite
 
 ray = pytest.importorskip("ray", reason="ray is an optional extra: pip install 'ogamus[ray]'")
