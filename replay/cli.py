@@ -29,11 +29,17 @@ def add_replay_parser(sub: Any) -> None:
                         help="predictor config (repeatable; JSON values); without --predictor, updates the "
                              "recorded args")
     parser.add_argument("--out", type=Path, required=True, metavar="NEW.mcap|OUTDIR",
-                        help="output file (or directory: one file per recording, same names)")
+                        help="output file (or directory: one file per recording, same relative paths; outputs "
+                             "already complete with the same plug-ins are kept)")
     parser.add_argument("--copy-sensors", action="store_true",
                         help="also copy /camera/rgb, /camera/depth and the GT instance mask (output can be replayed)")
     parser.add_argument("--json", action="store_true", help="print the diff (every step) as JSON")
-    parser.add_argument("--workers", type=int, default=1, help="processes for a directory (default 1)")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=1,
+                       help="with a directory: local worker processes (default 1: in this process)")
+    where.add_argument("--ray", metavar="ADDRESS", default=None,
+                       help="with a directory: run the replays as Ray tasks ('auto', 'ray://host:10001', 'local'); "
+                            "needs pip install 'ogamus[ray]'")
     parser.add_argument("--on-error", choices=("stop", "skip"), default="stop",
                         help="when a plug-in raises: stop that recording (default) or skip the step, keeping the "
                              "previous belief")
@@ -63,7 +69,8 @@ def replay_command(args: argparse.Namespace) -> int:
     source: Path = args.source
     progress = sys.stderr.isatty()
     if source.is_dir():
-        outcomes = replay_directory(source, args.out, options, workers=args.workers, progress=progress)
+        outcomes = replay_directory(source, args.out, options, workers=None if args.ray else args.workers,
+                                    ray=args.ray, progress=progress)
         report = {"summary": summary(outcomes), "episodes": [o.to_dict() for o in outcomes]}
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / SUMMARY_NAME).write_text(json.dumps(report, indent=2, sort_keys=True) + "\n")

@@ -6,37 +6,42 @@ with ``on_error="stop"`` does not raise: the output is finished with the steps b
 the outcome says where it stopped (``status == "stopped"``). Problems found before the run (unknown
 plug-in, missing ground truth or depth) raise before any file is written.
 
-``replay_directory`` checks every recording first, then runs them with ``workers`` processes
-(``spawn`` context; the worker ``run_job`` is a top-level function of picklable arguments).
+``replay_directory`` checks every recording first, then runs them as ``ReplayJob`` units on the backends
+of ``ogamus.core.workers`` (``--workers N`` local processes or ``--ray ADDRESS``), the same code as ``eval``;
+a re-run skips outputs that are already complete.
 """
 
 from __future__ import annotations
 
-import multiprocessing
+import importlib
 import time
 from collections.abc import Iterator, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from ogamus.core import ConfigError, OgamusError, RecordingError
+from ogamus.core.workers import Worker, WorkerError, make_backend
 from ogamus.perception.pipeline import PerceptionPipeline
 from recorder import topics as T
 from recorder.reader import EpisodeReader, RecordedMessage
 from replay.diff import ALL, EpisodeDiff, StepDiff, diff_beliefs
 from replay.errors import ReplayError, ReplayStepError
-from replay.output import STATUS_COMPLETE, STATUS_STOPPED, ReplayWriter, copied_topics
+from replay.output import STATUS_COMPLETE, STATUS_STOPPED, ReplayWriter, copied_topics, replay_config, replay_metadata
 from replay.reanalysis import (
     ON_ERROR_CHOICES,
     OnError,
     PluginChoice,
     check_replayable,
     pipeline_from_recording,
+    recorded_pipeline_config,
     recorded_plugin,
+    replay_pipeline_config,
     replay_steps,
 )
+
+# what a reused replay's diff reads of its source: the logged belief and the ground truth it is scored on
+REUSE_SOURCE_TOPICS: tuple[str, ...] = (T.TOPIC_BELIEF, T.TOPIC_GT_OBJECTS, T.TOPIC_GT_ATOMS)
 
 STATUS_FAILED = "failed"  # the replay could not run through (damaged file ...); see ``error``
 SUMMARY_NAME = "replay_summary.json"
@@ -187,70 +192,109 @@ def _progress(total: int, desc: str, enabled: bool) -> Any:
 # --------------------------------------------------------------------------- many recordings
 
 
+# plug-in modules every replay worker imports: a spawned process registers only what it imports itself
+DEFAULT_PLUGIN_MODULES: tuple[str, ...] = ("ogamus.learning",)
+
+
 @dataclass(frozen=True)
 class ReplayJob:
+    """One recording to replay, as a unit of work for the backends of ``ogamus.core.workers``."""
+
     source: Path
     output: Path
     options: ReplayOptions
+    modules: tuple[str, ...] = DEFAULT_PLUGIN_MODULES
+
+    def run_in(self, worker: Worker) -> ReplayOutcome:
+        for module in self.modules:
+            importlib.import_module(module)
+        reused = finished_replay(self.source, self.output, self.options)
+        return reused if reused is not None else run_job(self)
 
 
 def run_job(job: ReplayJob) -> ReplayOutcome:
-    """Worker entry point (top level, picklable arguments): one recording; our errors become a failed outcome."""
+    """One recording; our errors become a failed outcome."""
     try:
         return replay_recording(job.source, job.output, job.options)
     except OgamusError as exc:
         return ReplayOutcome(job.source, job.output, STATUS_FAILED, None, f"{type(exc).__name__}: {exc}")
 
 
+def finished_replay(source: Path, output: Path, options: ReplayOptions) -> ReplayOutcome | None:
+    """The outcome of an earlier complete replay of ``source`` into ``output`` with the same plug-ins and options
+    (its diff computed again from the two files, without perception), else None: a re-run skips such files."""
+    if not output.is_file():
+        return None
+    start = time.perf_counter()
+    try:
+        source_reader, replayed = EpisodeReader(source), EpisodeReader(output)
+        meta = replay_metadata(replayed)
+        config = replay_pipeline_config(recorded_pipeline_config(source_reader.info.config), options.detector,
+                                        options.detector_args, options.predictor, options.predictor_args)
+        same = (meta is not None and meta.get("outcome", {}).get("status") == STATUS_COMPLETE
+                and meta.get("source") == str(source.resolve())
+                and meta.get("copy_sensors") == str(options.copy_sensors).lower()
+                and meta.get("on_error") == options.on_error
+                and replayed.info.config == replay_config(source_reader.info.config, config))
+        if not same or meta is None:
+            return None
+        skipped = {int(k["step"]): str(k["error"]) for k in meta.get("outcome", {}).get("skipped", [])}
+        diffs = [diff_beliefs(logged.belief, new.belief, logged.observation.ground_truth, step=logged.step,
+                              min_sightings=config.anchoring.min_sightings, skipped=skipped.get(logged.step))
+                 for logged, new in zip(source_reader.steps(topics=REUSE_SOURCE_TOPICS),
+                                        replayed.steps(topics=[T.TOPIC_BELIEF]), strict=True)]
+    except (RecordingError, ConfigError, ValueError, KeyError):
+        return None  # unreadable or of another shape: replayed anew
+    plugins = (PluginChoice(config.detector, config.detector_args).describe(),
+               PluginChoice(config.predictor, config.predictor_args).describe())
+    diff = EpisodeDiff.build(source.name, source_reader.info.spec.episode, plugins, _logged_plugins(source_reader),
+                             diffs, None, None)
+    return ReplayOutcome(source, output, STATUS_COMPLETE, diff, None, None, len(diffs),
+                         time.perf_counter() - start, tuple(source_reader.problems))
+
+
 def recordings_in(directory: Path) -> list[Path]:
-    files = sorted(p for p in directory.glob("*.mcap") if p.is_file())
+    """The recordings in ``directory`` and its sub-folders (``ogamus eval --record`` writes one per worker)."""
+    files = sorted(p for p in directory.rglob("*.mcap") if p.is_file())
     if not files:
-        raise ReplayError(f"no .mcap recordings in {directory}")
+        raise ReplayError(f"no .mcap recordings in {directory} or its sub-folders")
     return files
 
 
 def replay_directory(source: str | Path, output: str | Path, options: ReplayOptions | None = None, *,
-                     workers: int = 1, progress: bool = False) -> list[ReplayOutcome]:
-    """Every ``*.mcap`` of ``source`` into ``output/<same name>``; outcomes in file-name order.
+                     workers: int | None = 1, ray: str | None = None, progress: bool = False) -> list[ReplayOutcome]:
+    """Every recording under ``source`` into ``output/<same relative path>``; outcomes in file-name order.
 
     All recordings are checked before any replay starts, so a missing-ground-truth problem stops the
     whole run up front. A plug-in error stops (or skips, per ``on_error``) only the recording it
-    happened in; the others run to the end.
+    happened in; the others run to the end. Outputs already complete with the same plug-ins and options
+    are not replayed again (their diff is re-computed from the files). Runs on the eval backends:
+    ``workers`` local processes or the Ray cluster at ``ray``.
     """
     source, output = Path(source), Path(output)
     options = options or ReplayOptions()
-    if workers < 1:
+    if workers is not None and workers < 1:
         raise ConfigError(f"--workers must be >= 1, got {workers}")
     if output.resolve() == source.resolve():
         raise ReplayError(f"--out {output} is the source directory; the outputs would replace the recordings")
     files = recordings_in(source)
     for path in files:
         prepare(path, options)
-    jobs = [ReplayJob(path, output / path.name, options) for path in files]
+    jobs = [ReplayJob(path, output / path.relative_to(source), options) for path in files]
     results: dict[Path, ReplayOutcome] = {}
+    backend = make_backend(min(workers, len(jobs)) if workers is not None else None, ray)
     bar = None
     if progress:
         from tqdm import tqdm
 
         bar = tqdm(total=len(jobs), desc="replay", unit="episode")
     try:
-        if workers == 1 or len(jobs) == 1:
-            for job in jobs:
-                results[job.source] = run_job(job)
-                if bar is not None:
-                    bar.update(1)
-        else:
-            context = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=context) as pool:
-                futures = {pool.submit(run_job, job): job for job in jobs}
-                for future in as_completed(futures):
-                    try:
-                        results[futures[future].source] = future.result()
-                    except BrokenProcessPool as exc:
-                        raise ReplayError(f"a replay worker process died while replaying {futures[future].source} "
-                                          f"({exc}); rerun with --workers 1 to see the error") from exc
-                    if bar is not None:
-                        bar.update(1)
+        for outcome in backend.run(jobs):
+            results[outcome.source] = outcome
+            if bar is not None:
+                bar.update(1)
+    except WorkerError as exc:
+        raise ReplayError(f"{exc}; rerun with --workers 1 to see the error") from exc
     finally:
         if bar is not None:
             bar.close()

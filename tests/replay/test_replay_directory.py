@@ -74,3 +74,25 @@ def test_directory_checks_every_recording_before_starting(episodes: Path, tmp_pa
         replay_directory(empty, tmp_path / "o")
     with pytest.raises(ReplayError, match="source directory"):
         replay_directory(mixed, mixed)
+
+
+def test_a_rerun_keeps_complete_outputs_and_gives_the_same_diffs(episodes: Path, tmp_path: Path) -> None:
+    options = ReplayOptions(predictor="gt")
+    first = replay_directory(episodes, tmp_path / "out", options)
+    stamps = {o.output: o.output.stat().st_mtime_ns for o in first}
+    again = replay_directory(episodes, tmp_path / "out", options)
+    assert {o.output: o.output.stat().st_mtime_ns for o in again} == stamps  # not written again
+    assert [o.diff.to_dict() for o in again if o.diff] == [o.diff.to_dict() for o in first if o.diff]
+    other = replay_directory(episodes, tmp_path / "out", ReplayOptions(predictor="geometric"))
+    assert all(o.output.stat().st_mtime_ns != stamps[o.output] for o in other)  # other plug-ins: replayed anew
+
+
+def test_recordings_in_sub_folders_keep_their_relative_paths(episodes: Path, tmp_path: Path) -> None:
+    nested = tmp_path / "run"
+    for i, name in enumerate(("ep0.mcap", "ep1.mcap")):
+        folder = nested / "gt" / f"worker-{i}"
+        folder.mkdir(parents=True)
+        (folder / name).write_bytes((episodes / name).read_bytes())
+    outcomes = replay_directory(nested, tmp_path / "out", ReplayOptions())
+    assert [o.output.relative_to(tmp_path / "out").as_posix() for o in outcomes] == [
+        "gt/worker-0/ep0.mcap", "gt/worker-1/ep1.mcap"]
