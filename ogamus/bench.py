@@ -23,6 +23,7 @@ TARGETS: dict[str, str] = {
     "perception": "ogamus.perception.bench:bench_perception",
     "planner": "ogamus.planning.bench:bench_planner",
     "replay": "replay.bench:bench_replay",
+    "diagnose": "replay.bench:bench_diagnose",
 }
 
 

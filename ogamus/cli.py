@@ -19,6 +19,7 @@ SUBCOMMANDS: tuple[str, ...] = (
     "ogamus.bench",  # bench sim|agent|record|eval
     "recorder.cli",  # inspect
     "replay.cli",  # replay, view, plot
+    "replay.diagnose_cli",  # diagnose
     "ogamus.learning.cli",  # dataset, train, eval-perception
     "ogamus.eval.cli",  # eval
 )

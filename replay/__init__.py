@@ -5,6 +5,8 @@
 * ``replay_recording`` / ``replay_directory`` (``replay.runner``): write a new MCAP per recording and
   a diff (``replay.diff``) against the logged belief and the ground truth.
 * ``export_rrd`` / ``to_rerun`` (``replay.rerun_export``) and ``plot_episode`` (``replay.plot``).
+* ``diagnose_recording`` / ``diagnose_paths`` (``replay.diagnose``): each episode's outcome and the one
+  cause of a failure, with its evidence, from the recording alone.
 
 Names are imported lazily, so ``import replay`` (and ``replay.cli``) stays light.
 """
@@ -15,6 +17,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from replay.diagnose import EpisodeDiagnosis, diagnose_paths, diagnose_recording
     from replay.diff import EpisodeDiff, StepDiff, diff_beliefs, score_belief
     from replay.errors import MissingSensorsError, ReplayError, ReplayStepError
     from replay.plot import plot_episode
@@ -30,6 +33,9 @@ if TYPE_CHECKING:
     from replay.runner import ReplayOptions, ReplayOutcome, replay_directory, replay_recording
 
 _EXPORTS: dict[str, str] = {
+    "EpisodeDiagnosis": "replay.diagnose",
+    "diagnose_paths": "replay.diagnose",
+    "diagnose_recording": "replay.diagnose",
     "EpisodeDiff": "replay.diff",
     "StepDiff": "replay.diff",
     "diff_beliefs": "replay.diff",
@@ -54,6 +60,7 @@ _EXPORTS: dict[str, str] = {
 }
 
 __all__ = [
+    "EpisodeDiagnosis",
     "EpisodeDiff",
     "MissingSensorsError",
     "ReplayError",
@@ -64,6 +71,8 @@ __all__ = [
     "StepDiff",
     "StepFailure",
     "check_replayable",
+    "diagnose_paths",
+    "diagnose_recording",
     "diff_beliefs",
     "episode_blueprint",
     "export_rrd",

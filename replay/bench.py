@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from ogamus.core import ConfigError
+from recorder import topics as T
 
 FRAME = 224
 
@@ -59,3 +60,86 @@ def bench_replay(args: argparse.Namespace) -> dict[str, Any]:
             replay_directory(pool, root / f"pool-out-{workers}", ReplayOptions(predictor="geometric"), workers=workers)
             out[f"directory_4x{steps}_workers{workers}_s"] = round(time.perf_counter() - start, 3)
     return out
+
+
+# episodes the diagnose benchmark records (test_on.json's first kitchen and bedroom ones): long enough for a
+# noisy detector's belief to grow to its usual size, one of them fails with gt perception
+DIAGNOSE_EPISODES: tuple[tuple[str, str, int, str, str, tuple[float, float], float], ...] = (
+    ("on", "kitchen", 2000, "(exists (?o1 - bread ?o2 - diningtable) (on ?o1 ?o2))", "on", (4.225, 0.525), 180.0),
+    ("on", "bedroom", 2000, "(exists (?o1 - vase ?o2 - dresser) (on ?o1 ?o2))", "on", (0.975, 3.975), 0.0),
+)
+DIAGNOSE_CONFIGS = {"gt+gt": ("gt", "gt"), "noisy-gt+geometric": ("noisy-gt", "geometric")}
+
+
+def bench_diagnose(args: argparse.Namespace) -> dict[str, Any]:
+    """``diagnose`` steps/s on real recordings (made here: the agent in the simulator with gt and with noisy-gt
+    perception, at most ``--steps`` per episode, default 200), beside the floor that bounds it:
+    ``EpisodeReader.messages`` over the same topics (decompressing and checking the chunks, decoding nothing);
+    and, for reference, the reader's typed ``steps`` over them (what a diagnose decoding whole steps would pay).
+    One process, one core."""
+    budget = args.steps or 200
+    out: dict[str, Any] = {"max_steps": budget}
+    with tempfile.TemporaryDirectory(prefix="ogamus-bench-diagnose-") as tmp:
+        root = Path(tmp)
+        files = _record_diagnose_episodes(root, budget, args.seed)
+        for label in DIAGNOSE_CONFIGS:
+            out[label] = _time_diagnose([(p, p.relative_to(root).as_posix()) for p in files if p.parent.name == label])
+        out["all"] = _time_diagnose([(p, p.relative_to(root).as_posix()) for p in files])
+    out["note"] = "floor: the reader's chunk decompression and CRC checks over the same topics, decoding nothing"
+    return out
+
+
+def _time_diagnose(recordings: list[tuple[Path, str]]) -> dict[str, Any]:
+    from recorder.reader import EpisodeReader
+    from replay.diagnose import diagnose_paths
+    from replay.diagnose_facts import DIAGNOSE_TOPICS
+
+    diagnose_paths(recordings[:1])  # imports and first-use caches out of the timing
+    start = time.perf_counter()
+    diagnoses = diagnose_paths(recordings, workers=1)
+    seconds = time.perf_counter() - start
+    steps = sum(d.steps for d in diagnoses)
+    files = [path for path, _ in recordings]
+    start = time.perf_counter()
+    for path in files:
+        for _ in EpisodeReader(path).messages(DIAGNOSE_TOPICS):
+            pass
+    raw = time.perf_counter() - start
+    start = time.perf_counter()
+    for path in files:
+        for _ in EpisodeReader(path).steps(DIAGNOSE_TOPICS):
+            pass
+    typed = time.perf_counter() - start
+    belief_bytes = sum(len(m.data) for p in files for m in EpisodeReader(p).messages([T.TOPIC_BELIEF]))
+    return {
+        "episodes": len(diagnoses), "steps": steps,
+        "diagnose_steps_per_s": round(steps / seconds, 1),
+        "floor_raw_read_steps_per_s": round(steps / raw, 1),
+        "reference_typed_read_steps_per_s": round(steps / typed, 1),
+        "belief_kb_per_step": round(belief_bytes / max(1, steps) / 1024, 1),
+        "images_decoded": any(t in DIAGNOSE_TOPICS for t in (T.TOPIC_RGB, T.TOPIC_DEPTH, T.TOPIC_GT_MASK)),
+        "causes": {d.file: d.cause for d in diagnoses},
+    }
+
+
+def _record_diagnose_episodes(directory: Path, budget: int, seed: int) -> list[Path]:
+    """The benchmark's recordings, by the agent in the simulator (imported here: replay itself runs neither)."""
+    from ogamus.agent.agent import Agent, AgentConfig
+    from ogamus.core.types import EpisodeSpec, SceneSpec
+    from ogamus.eval.runner import run_episode
+    from ogamus.sim import HouseholdEnv, SimConfig
+    from recorder import EpisodeRecorder
+
+    files: list[Path] = []
+    with HouseholdEnv(SimConfig()) as env:
+        for label, (detector, predictor) in DIAGNOSE_CONFIGS.items():
+            agent = Agent(AgentConfig(detector=detector, predictor=predictor, seed=seed))
+            with EpisodeRecorder(directory / label, run_config={"bench": label}) as recorder:
+                for task, layout, scene_seed, goal, domain, (x, y), yaw in DIAGNOSE_EPISODES:
+                    spec = EpisodeSpec(f"{task}-{layout}-{scene_seed}", task, SceneSpec(layout, scene_seed), goal,
+                                       domain, (x, y, 0.0), yaw, max_steps=budget)
+                    run_episode(agent, env, spec, [recorder])
+                    if recorder.last_file is None:
+                        raise ConfigError(f"benchmark {label}: the recorder wrote no file for {spec.episode}")
+                    files.append(recorder.last_file)
+    return files

@@ -27,3 +27,7 @@ class ReplayStepError(ReplayError, PluginError):
         self.step = step
         self.reason = reason
         super().__init__(f"{recording}: step {step}: {plugins} raised {reason}")
+
+
+class DiagnoseError(ReplayError):
+    """Recordings cannot be diagnosed as asked (no recordings there, no ground truth in them, a worker died)."""

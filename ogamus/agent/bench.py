@@ -8,7 +8,7 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
-BENCH_TASKS = ("datasets/tasks/test_objnav.json", "datasets/tasks/test_on.json")
+BENCH_TASKS = ("test_objnav", "test_on")  # shipped task sets, by name
 
 
 def bench_agent(args: argparse.Namespace) -> dict[str, Any]:

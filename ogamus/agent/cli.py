@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-DEFAULT_DEMO_TASKS = "datasets/tasks/test_objnav.json"
+DEFAULT_DEMO_TASKS = "test_objnav"  # a shipped task set, by name
 
 
 def add_plugin_arguments(parser: argparse.ArgumentParser) -> None:
@@ -26,7 +26,8 @@ def add_run_parser(sub: Any) -> None:
         "run", help="run agent episodes from a task file, or one episode of your own domain and goal"
     )
     source = parser.add_argument_group("what to run")
-    source.add_argument("--tasks", type=Path, help="task file (JSON list of episodes)")
+    source.add_argument("--tasks", type=Path, help="task file (JSON list of episodes), or a shipped task set's name "
+                        "(test_on, val_objnav, ...)")
     source.add_argument("--episodes", type=int, default=None, help="run only the first N episodes")
     source.add_argument("--domain", help="shipped domain name or path to your .pddl (with --goal)")
     source.add_argument("--goal", help='PDDL goal, e.g. "(exists (?o - laptop) (and (viewing ?o) (close_to ?o)))"')
@@ -45,7 +46,8 @@ def add_demo_parser(sub: Any) -> None:
         "demo", help="run one recorded episode on the default world and write a Rerun file"
     )
     parser.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder (default out/demo)")
-    parser.add_argument("--tasks", type=Path, default=Path(DEFAULT_DEMO_TASKS))
+    parser.add_argument("--tasks", type=Path, default=Path(DEFAULT_DEMO_TASKS),
+                        help=f"task file or shipped task set's name (default {DEFAULT_DEMO_TASKS})")
     parser.add_argument("--episode", type=int, default=0, help="index of the episode in the task file")
     parser.set_defaults(func=demo_command)
 

@@ -41,6 +41,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ogamus.core.data import SUITES, resolve_shipped, shipped, shipped_names
 from ogamus.core.errors import ConfigError, OgamusError, RegistryError, TaskFileError
 from ogamus.core.types import EpisodeSpec
 
@@ -49,7 +50,7 @@ if TYPE_CHECKING:
 
 SUITE_FORMAT = "ogamus.suite"
 SUITE_VERSION = 1
-SUITES_DIR = Path(__file__).resolve().parents[2] / "datasets" / "suites"
+SUITES_DIR = shipped(SUITES)
 
 # metrics a reference figure may give, and the report's columns
 REFERENCE_METRICS: tuple[str, ...] = ("success", "dts", "spl", "soft_spl", "steps", "P_C", "R_C", "P_Y", "R_Y",
@@ -262,23 +263,15 @@ class Suite:
 
 
 def available_suites() -> list[str]:
-    return sorted(p.stem for p in SUITES_DIR.glob("*.json")) if SUITES_DIR.is_dir() else []
+    return shipped_names(SUITES)
 
 
 def resolve_suite_path(source: str | Path) -> Path:
-    """A suite file path, or a shipped suite's name (``"paper"`` -> ``datasets/suites/paper.json``)."""
-    path = Path(source)
-    if path.is_file():
-        return path
-    text = str(source)
-    if path.suffix == "" and "/" not in text and "\\" not in text:
-        for folder in (Path("datasets") / "suites", SUITES_DIR):
-            candidate = folder / f"{text}.json"
-            if candidate.is_file():
-                return candidate
-        raise SuiteError(text, [f"no shipped suite named {text!r}; shipped: {', '.join(available_suites()) or '(none)'}"
-                                f" (or give the path of a suite .json file)"])
-    raise SuiteError(text, [f"no suite file at {text!r}"])
+    """A suite file path, or a shipped suite's name (``"paper"`` -> the shipped ``suites/paper.json``)."""
+    try:
+        return resolve_shipped(source, SUITES, "suite")
+    except ConfigError as exc:
+        raise SuiteError(str(source), [str(exc)]) from None
 
 
 def load_suite(

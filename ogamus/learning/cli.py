@@ -47,8 +47,8 @@ def add_dataset_parser(sub: Any) -> None:
     co.add_argument("--episodes", type=int, required=True, help="how many (taken in turn from on/open/close/objnav)")
     co.add_argument("--out", type=Path, required=True, help="folder for the .mcap files")
     co.add_argument("--max-steps", type=int, default=None, help="cap each episode's step budget")
-    co.add_argument("--tasks-dir", type=Path, default=Path("datasets/tasks"),
-                    help="task files (default datasets/tasks)")
+    co.add_argument("--tasks-dir", type=Path, default=None,
+                    help="folder of <split>_<task>.json task files (default: the shipped task sets)")
     co.add_argument("--json", action="store_true")
     co.set_defaults(func=collect_command)
 

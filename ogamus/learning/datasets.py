@@ -516,12 +516,15 @@ def collection_specs(split: str, episodes: int, tasks_dir: Path, max_steps: int 
     return chosen
 
 
-def collect(split: str, episodes: int, out: Path, *, tasks_dir: Path = Path("datasets/tasks"),
+def collect(split: str, episodes: int, out: Path, *, tasks_dir: Path | None = None,
             max_steps: int | None = None, progress: bool = True) -> list[str]:
-    """Record ``episodes`` episodes of ``split`` with GT perception into ``out``; returns the file names."""
+    """Record ``episodes`` episodes of ``split`` with GT perception into ``out``; returns the file names.
+    ``tasks_dir``: the folder of ``<split>_<task>.json`` files (None: the shipped task sets)."""
     from ogamus.agent.agent import AgentConfig
+    from ogamus.core.data import TASK_SETS, shipped
     from ogamus.eval.episodes import run_episodes
 
+    tasks_dir = shipped(TASK_SETS) if tasks_dir is None else tasks_dir
     specs = collection_specs(split, episodes, tasks_dir, max_steps)
     report = run_episodes(specs, AgentConfig(), record=out, progress=progress)
     return list(report.files)

@@ -1,7 +1,7 @@
 """Registers ``learned`` in ``DETECTORS`` and ``PREDICTORS`` with factories that import torch only when called.
 
 Importing this module (``import ogamus.learning`` does) costs nothing heavy; the factories load the
-weights (default ``datasets/weights/{detector,classifier,open,on}.pt`` of this checkout) and fail with a
+weights (default: the shipped ``weights/{detector,classifier,open,on}.pt``, ``ogamus.core.data``) and fail with a
 ``ConfigError`` naming the training command when they are missing or do not fit.
 """
 
@@ -11,12 +11,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ogamus.belief.predictors import PREDICTORS
+from ogamus.core.data import WEIGHTS, shipped
 from ogamus.perception.detectors import DETECTORS
 
 if TYPE_CHECKING:
     from ogamus.learning.inference import LearnedDetector, LearnedPredictor
 
-WEIGHTS_DIR = Path(__file__).resolve().parents[2] / "datasets" / "weights"
+WEIGHTS_DIR = shipped(WEIGHTS)
 LEARNED = "learned"
 
 

@@ -27,7 +27,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ogamus.core.classes import CLASSES, CONTAINER, OPENABLE, PICKUPABLE, RECEPTACLE
-from ogamus.core.errors import SceneError, TaskFileError
+from ogamus.core.data import TASK_SETS, resolve_shipped
+from ogamus.core.errors import ConfigError, SceneError, TaskFileError
 from ogamus.core.types import EpisodeSpec, SceneSpec, Vec3
 from ogamus.sim.navgrid import NavGrid, disc_hits_rects
 from ogamus.sim.scene import LAYOUTS, SceneDescription, find_spot, generate_scene, scene_rng
@@ -604,8 +605,14 @@ def parse_tasks(data: Any, path: str = "<memory>", *, check_starts: bool = False
 
 
 def load_tasks(path: Path | str, *, check_starts: bool = False) -> list[EpisodeSpec]:
-    """Read and validate a task file (a JSON list of episodes); see ``parse_tasks`` for ``check_starts``."""
+    """Read and validate a task file (a JSON list of episodes), given by path or as a shipped task set's name
+    (``"test_on"``); see ``parse_tasks`` for ``check_starts``."""
     name = str(path)
+    if not Path(path).is_file():
+        try:
+            path = resolve_shipped(path, TASK_SETS, "task set")
+        except ConfigError as exc:
+            raise TaskFileError(name, [str(exc)]) from None
     try:
         text = Path(path).read_text(encoding="utf-8")
     except OSError as exc:
