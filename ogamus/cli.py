@@ -22,6 +22,7 @@ SUBCOMMANDS: tuple[str, ...] = (
     "replay.diagnose_cli",  # diagnose
     "ogamus.learning.cli",  # dataset, train, eval-perception
     "ogamus.eval.cli",  # eval
+    "ogamus.whatif",  # branch
 )
 
 

@@ -39,5 +39,5 @@ def test_unknown_names_list_the_shipped_ones() -> None:
         resolve_shipped("test_onn", TASK_SETS, "task set")
     with pytest.raises(TaskFileError, match="no shipped task set named 'nope'"):
         load_tasks("nope")
-    with pytest.raises(ConfigError, match="no suite file at 'missing/suite.json'"):
+    with pytest.raises(ConfigError, match=r"no suite file at 'missing/suite\.json'"):
         resolve_shipped("missing/suite.json", SUITES, "suite")
