@@ -179,4 +179,3 @@ def _md_table(header: Sequence[str], items: Sequence[EpisodeDiagnosis],
 
 def _md(text: str) -> str:
     return text.replace("|", "\\|").replace("\n", " ")
-

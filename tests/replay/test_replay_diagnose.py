@@ -246,4 +246,3 @@ def test_a_missing_source_is_a_one_line_error(tmp_path: Path, capsys: pytest.Cap
     assert capsys.readouterr().err.startswith("ogamus diagnose: error: no recording or directory at")
     assert main(["diagnose", str(tmp_path)]) == 1
     assert "no .mcap recordings" in capsys.readouterr().err
-
