@@ -590,7 +590,7 @@ def _plan_bindings(episode: _Episode, f: StepFacts) -> Iterator[dict[str, str]]:
 def _predicate_finding(episode: _Episode, f: StepFacts, found: _Contradiction) -> Finding:
     literal, atom, truth_atom = found.literal, found.atom, found.truth_atom
     mapped = episode.mapped(f, found.binding) or {}
-    since, first = _wrong_run(episode, f.step, literal, found.binding)
+    since, first = _wrong_run(episode, f.step, literal, mapped)
     p = f.probabilities.get(atom)
     subject = mapped.get(literal.terms[0], "") if literal.terms else ""
     related = SUPPORT if literal.predicate in SUPPORT else {literal.predicate}  # where the thing really is
@@ -611,14 +611,10 @@ def _truth_word(value: bool) -> str:
     return "true" if value else "false"
 
 
-def _wrong_run(episode: _Episode, step: int, literal: Literal, binding: Mapping[str, str]) -> tuple[int, int]:
-    """The first step of the belief's wrong run that reaches ``step``, and the first step it was ever wrong."""
-    wrong = []
-    for f in episode.steps:
-        if f.step > step:
-            break
-        values = episode.literal_values(f, literal, binding)
-        wrong.append((f.step, values is not None and values[0] != values[1]))
+def _wrong_run(episode: _Episode, step: int, literal: Literal, objects: Mapping[str, str]) -> tuple[int, int]:
+    """The first step of the belief's wrong run about ``literal`` over ``objects`` (variable -> object) that
+    reaches ``step``, and the first step it was ever wrong about it."""
+    wrong = [(f.step, _wrong_about(episode, f, literal, objects)) for f in episode.steps if f.step <= step]
     since = step
     for s, bad in reversed(wrong):
         if not bad:
@@ -626,6 +622,18 @@ def _wrong_run(episode: _Episode, step: int, literal: Literal, binding: Mapping[
         since = s
     first = next((s for s, bad in wrong if bad), step)
     return since, first
+
+
+def _wrong_about(episode: _Episode, f: StepFacts, literal: Literal, objects: Mapping[str, str]) -> bool:
+    """Whether the belief at ``f`` gets ``literal`` over ``objects`` wrong, by ``_contradiction``'s rule: under
+    any binding of symbols standing for those objects, the misses counted except for close_to/viewing."""
+    variables = [t for t in literal.terms if t in objects]
+    over = {v: objects[v] for v in variables}
+    bindings = [b for b in episode.goal.bindings({c: sorted(ids) for c, ids in episode.real(f).items()})
+                if {v: f.matches.get(b[v]) for v in variables} == over]
+    satisfied = any((literal.ground(b) in f.state) == literal.positive for b in bindings)
+    true = (literal.ground(over) in f.truth) == literal.positive
+    return (satisfied and not true) or (not literal.volatile and bool(bindings) and not satisfied and true)
 
 
 # --------------------------------------------------------------------------- 4-6. seeing, detecting, anchoring
