@@ -29,11 +29,11 @@ TARGETS: dict[str, str] = {
 
 def add_bench_parser(sub: Any) -> None:
     parser: argparse.ArgumentParser = sub.add_parser("bench", help="benchmarks (JSON on stdout with --json)")
-    parser.add_argument("target", choices=sorted(TARGETS))
+    parser.add_argument("target", choices=sorted(TARGETS), help="the stage to measure")
     parser.add_argument("--json", action="store_true", help="print only the JSON result")
     parser.add_argument("--steps", type=int, default=None, help="steps to time (target default if omitted)")
     parser.add_argument("--layout", action="append", default=None, help="layouts to bench (repeatable)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0, help="scene / agent seed of the measured runs")
     parser.set_defaults(func=run_bench)
 
 

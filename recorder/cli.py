@@ -65,9 +65,10 @@ def run_inspect(args: argparse.Namespace) -> int:
         report["recovery"] = recovery.to_dict()
     if args.json:
         print(json.dumps(report, indent=2, sort_keys=True))
-        return 0
-    print(_format(report))
-    return 0
+    else:
+        print(_format(report))
+    # --check is a test: a script must see the problems it found (1), a plain look at a damaged file is not
+    return 1 if args.check and report["problems"] else 0
 
 
 def _format(report: dict[str, Any]) -> str:

@@ -101,7 +101,7 @@ def replay_command(args: argparse.Namespace) -> int:
 def add_view_parser(sub: Any) -> None:
     parser: argparse.ArgumentParser = sub.add_parser(
         "view", help="show a recording in Rerun (camera, boxes, depth, 3-D objects, map, belief, plan, goal atoms)")
-    parser.add_argument("file", type=Path, metavar="FILE.mcap")
+    parser.add_argument("file", type=Path, metavar="FILE.mcap", help="the recording to show")
     parser.add_argument("--compare", type=Path, metavar="NEW.mcap",
                         help="a replay of FILE: its beliefs side by side with the logged ones")
     mode = parser.add_mutually_exclusive_group(required=True)
@@ -136,8 +136,8 @@ def view_command(args: argparse.Namespace) -> int:
 def add_plot_parser(sub: Any) -> None:
     parser: argparse.ArgumentParser = sub.add_parser(
         "plot", help="one PNG of an episode: top-down map, trajectory, believed vs true objects, goal atoms over time")
-    parser.add_argument("file", type=Path, metavar="FILE.mcap")
-    parser.add_argument("--out", type=Path, required=True, metavar="episode.png")
+    parser.add_argument("file", type=Path, metavar="FILE.mcap", help="the recording to plot")
+    parser.add_argument("--out", type=Path, required=True, metavar="episode.png", help="the PNG to write")
     parser.add_argument("--size", default="1600x900", metavar="WxH", help="image size in pixels (default 1600x900)")
     parser.add_argument("--json", action="store_true", help="print what was written as JSON")
     parser.set_defaults(func=plot_command)

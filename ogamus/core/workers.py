@@ -19,10 +19,12 @@ from __future__ import annotations
 import importlib
 import os
 import socket
+import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
 from ogamus.core.errors import ConfigError, OgamusError
@@ -232,3 +234,53 @@ def make_backend(workers: int | None = None, ray_address: str | None = None) -> 
     if count == 1:
         return InProcess()
     return LocalPool(count)
+
+
+LOCK_NAME = ".ogamus.lock"
+
+
+class FolderInUseError(ConfigError):
+    """Another run writes into the same output folder."""
+
+
+class FolderLock:
+    """Holds ``directory`` for one run: a second run into the same folder is refused at once, with the holder's
+    pid and command. The lock is the operating system's (``flock``), so it goes with its process, however that
+    ends: a killed run never leaves a stale lock behind."""
+
+    def __init__(self, directory: Path | str, what: str) -> None:
+        self.path = Path(directory) / LOCK_NAME
+        self.what = what
+        self._fd: int | None = None
+
+    def __enter__(self) -> FolderLock:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            _lock(fd)
+        except OSError:
+            holder = self.path.read_text(encoding="utf-8", errors="replace").strip() or "another process"
+            os.close(fd)
+            raise FolderInUseError(f"{self.path.parent} is in use by {holder}; wait for it to finish, or choose "
+                                   f"another output folder for this {self.what}") from None
+        os.ftruncate(fd, 0)
+        os.write(fd, f"pid {os.getpid()} ({' '.join(sys.argv[:3])})\n".encode())
+        self._fd = fd
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._fd is not None:
+            os.ftruncate(self._fd, 0)
+            os.close(self._fd)  # closing releases the lock
+            self._fd = None
+
+
+def _lock(fd: int) -> None:
+    if sys.platform == "win32":  # pragma: no cover - POSIX here
+        import msvcrt
+
+        msvcrt.locking(fd, msvcrt.LK_NBLCK, 1)
+    else:
+        import fcntl
+
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)

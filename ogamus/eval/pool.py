@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any, cast
 
 from ogamus.core.errors import ConfigError, OgamusError
 from ogamus.core.types import EpisodeResult
-from ogamus.core.workers import Backend, InProcess, Worker
+from ogamus.core.workers import Backend, FolderLock, InProcess, Worker
 from ogamus.eval.suite import Job, Suite
 
 if TYPE_CHECKING:
@@ -323,9 +323,16 @@ def run_jobs(
     fail_fast: bool = False,
 ) -> RunSummary:
     """Run the jobs without a stored result; stream each outcome into the store as it arrives."""
-    from tqdm import tqdm
 
     store = ResultStore(out_dir)
+    with FolderLock(out_dir, "eval"):
+        return _run_unlocked(jobs, backend, store, progress, fail_fast)
+
+
+def _run_unlocked(jobs: Sequence[Job], backend: Backend, store: ResultStore, progress: bool,
+                  fail_fast: bool) -> RunSummary:
+    from tqdm import tqdm
+
     todo, outcomes, notes = plan(jobs, store)
     errors: dict[str, JobOutcome] = {}
     start = time.perf_counter()

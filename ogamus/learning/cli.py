@@ -43,26 +43,26 @@ def add_dataset_parser(sub: Any) -> None:
     me.add_argument("--json", action="store_true", help="print the dataset card as JSON")
     me.set_defaults(func=merge_command)
     co = commands.add_parser("collect", help="record episodes of a split with GT perception, for extraction")
-    co.add_argument("--split", choices=SPLITS, required=True)
+    co.add_argument("--split", choices=SPLITS, required=True, help="whose task sets to record")
     co.add_argument("--episodes", type=int, required=True, help="how many (taken in turn from on/open/close/objnav)")
     co.add_argument("--out", type=Path, required=True, help="folder for the .mcap files")
     co.add_argument("--max-steps", type=int, default=None, help="cap each episode's step budget")
     co.add_argument("--tasks-dir", type=Path, default=None,
                     help="folder of <split>_<task>.json task files (default: the shipped task sets)")
-    co.add_argument("--json", action="store_true")
+    co.add_argument("--json", action="store_true", help="print the files written as JSON")
     co.set_defaults(func=collect_command)
 
 
 def add_train_parser(sub: Any) -> None:
     parser: argparse.ArgumentParser = sub.add_parser(
         "train", help="train a learned model (detector, open, on, classifier)")
-    parser.add_argument("kind", choices=MODEL_KINDS)
+    parser.add_argument("kind", choices=MODEL_KINDS, help="which model to train")
     parser.add_argument("--data", type=Path, required=True, help="folder holding train/ and val/ datasets")
     parser.add_argument("--out", type=Path, required=True, help="weights file (.pt; a .json sidecar goes next to it)")
-    parser.add_argument("--epochs", type=int, default=30)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--epochs", type=int, default=30, help="training epochs at most (default 30)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the initialisation and the batch order")
     parser.add_argument("--batch-size", type=int, default=None, help="default 64 (detector 16, classifier 128)")
-    parser.add_argument("--lr", type=float, default=2e-3)
+    parser.add_argument("--lr", type=float, default=2e-3, help="peak learning rate (default 2e-3)")
     parser.add_argument("--patience", type=int, default=5, help="epochs without a better validation loss")
     parser.add_argument("--width", type=int, default=16, help="model width (conv channels; MLP hidden / 8)")
     parser.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
@@ -82,7 +82,7 @@ def add_train_parser(sub: Any) -> None:
 def add_eval_perception_parser(sub: Any) -> None:
     parser: argparse.ArgumentParser = sub.add_parser(
         "eval-perception", help="precision/recall of every detector and predictor against ground truth")
-    parser.add_argument("--split", choices=SPLITS, default="test")
+    parser.add_argument("--split", choices=SPLITS, default="test", help="whose episodes to score (default test)")
     parser.add_argument("--recordings", type=Path, nargs="+", default=None,
                         help="recordings of the split (default: record --episodes of it into a temp folder)")
     parser.add_argument("--episodes", type=int, default=8, help="episodes to record when no --recordings")
@@ -90,7 +90,7 @@ def add_eval_perception_parser(sub: Any) -> None:
     parser.add_argument("--every", type=int, default=1, help="evaluate every k-th frame")
     parser.add_argument("--detector", action="append", default=None, help="only these detectors (repeatable)")
     parser.add_argument("--predictor", action="append", default=None, help="only these predictors (repeatable)")
-    parser.add_argument("--json", action="store_true")
+    parser.add_argument("--json", action="store_true", help="print the scores as JSON")
     parser.set_defaults(func=eval_perception_command)
 
 

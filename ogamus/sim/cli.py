@@ -25,8 +25,8 @@ def add_sim_parser(sub: Any) -> None:
     parser.set_defaults(func=_help(parser))
     commands = parser.add_subparsers(dest="sim_command", metavar="SIM_COMMAND")
     view = commands.add_parser("view", help="write a PNG with RGB, depth and a labelled top-down map of a scene")
-    view.add_argument("--layout", choices=LAYOUT_NAMES, default="kitchen")
-    view.add_argument("--seed", type=int, default=0)
+    view.add_argument("--layout", choices=LAYOUT_NAMES, default="kitchen", help="scene layout (default kitchen)")
+    view.add_argument("--seed", type=int, default=0, help="scene seed: the same seed gives the same scene")
     view.add_argument("--out", type=Path, default=None, help="PNG path (default out/sim-LAYOUT-SEED.png)")
     view.add_argument("--x", type=float, default=None, help="agent x (world, metres); default a free spot")
     view.add_argument("--y", type=float, default=None, help="agent y (world, metres)")
@@ -41,7 +41,7 @@ def add_tasks_parser(sub: Any) -> None:
     parser.set_defaults(func=_help(parser))
     commands = parser.add_subparsers(dest="tasks_command", metavar="TASKS_COMMAND")
     gen = commands.add_parser("generate", help="generate achievable episodes into a task file (JSON list)")
-    gen.add_argument("--task", choices=TASK_NAMES, required=True)
+    gen.add_argument("--task", choices=TASK_NAMES, required=True, help="the task whose goals to generate")
     gen.add_argument("--layout", action="append", choices=LAYOUT_NAMES, required=True,
                      help="layout(s) to use; repeat for several (every seed gets every layout)")
     gen.add_argument("--seeds", required=True, help="scene seeds: 'A-B' (inclusive), 'A' or 'A,B,C-D'")
@@ -57,7 +57,7 @@ def add_tasks_parser(sub: Any) -> None:
     again.add_argument("--json", action="store_true", help="print a JSON summary")
     again.set_defaults(func=regenerate_command)
     check = commands.add_parser("check", help="validate task files and check every goal against its scene")
-    check.add_argument("files", nargs="+", type=Path)
+    check.add_argument("files", nargs="+", type=Path, help="task files (JSON) to validate")
     check.add_argument("--json", action="store_true", help="print a JSON summary")
     check.set_defaults(func=check_command)
 

@@ -179,3 +179,15 @@ def test_pool_workers_end_when_their_eval_is_killed(tmp_path: Path) -> None:
         time.sleep(0.1)
     os.kill(worker, signal.SIGKILL)
     raise AssertionError(f"worker {worker} still running 10 s after its parent was killed")
+
+
+def test_a_folder_in_use_by_another_eval_is_refused(tmp_path: Path) -> None:
+    from ogamus.core.workers import FolderInUseError, FolderLock
+
+    jobs = load_suite(write_suite(tmp_path), episodes=1, max_steps=4, rows=["random"], tasks=["open"]).jobs()
+    out = tmp_path / "out"
+    with FolderLock(out, "eval"), pytest.raises(FolderInUseError, match=r"in use by pid \d+"):
+        run_jobs(jobs, InProcess(), out, progress=False)
+    assert not (out / "results.jsonl").exists()  # nothing ran
+    summary = run_jobs(jobs, InProcess(), out, progress=False)  # the lock went with its holder
+    assert summary.ran == 1
