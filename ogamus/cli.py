@@ -21,10 +21,9 @@ SUBCOMMANDS: tuple[str, ...] = (
     "ogamus.bench",  # bench sim|agent|record|eval
     "recorder.cli",  # inspect
     "replay.cli",  # replay, view, plot
-    "replay.diagnose_cli",  # diagnose
     "ogamus.learning.cli",  # dataset, train, eval-perception
     "ogamus.eval.cli",  # eval
-    "ogamus.whatif",  # branch
+    "ogamus.whatif",  # branch, diagnose (replay.diagnose_cli's, with --what-if)
 )
 
 

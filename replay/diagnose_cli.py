@@ -1,15 +1,35 @@
-"""``ogamus diagnose``: why episodes failed, from their recordings alone (light at import: work is imported on use)."""
+"""``ogamus diagnose``: why episodes failed, from their recordings alone (light at import: work is imported on use).
+
+The command is registered by the composition root (``ogamus.whatif``), which adds ``--what-if``: branches need
+the simulator and the agent, which this room may not import."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 
-def add_diagnose_parser(sub: Any) -> None:
+@dataclass(frozen=True)
+class Addendum:
+    """What a caller adds to the report (the composition root's what-if branches): JSON per episode (by file
+    name) and for the whole run, and text and markdown sections appended to the reports."""
+
+    episodes: Mapping[str, Any]
+    summary: Mapping[str, Any]
+    text: str
+    markdown: str
+
+
+Extension = Callable[[Sequence[Any], Sequence[tuple[Path, str]]], Addendum]  # (diagnoses, recordings) -> Addendum
+
+
+def diagnose_arguments(sub: Any) -> argparse.ArgumentParser:
+    """The ``diagnose`` sub-command's parser (its ``func`` is set by whoever registers it)."""
     parser: argparse.ArgumentParser = sub.add_parser(
         "diagnose", help="from recordings alone: each episode's outcome and the one cause of a failure, with evidence",
         description="Read each recording's ground truth, belief, detections, plan, actions and result (no simulator, "
@@ -26,10 +46,10 @@ def add_diagnose_parser(sub: Any) -> None:
     where.add_argument("--ray", metavar="ADDRESS", default=None,
                        help="with a directory: run as Ray tasks ('auto', 'ray://host:10001', 'local'); needs "
                             "pip install 'ogamus[ray]'")
-    parser.set_defaults(func=diagnose_command)
+    return parser
 
 
-def diagnose_command(args: argparse.Namespace) -> int:
+def diagnose_command(args: argparse.Namespace, extension: Extension | None = None) -> int:
     from replay.diagnose import diagnose_paths, recordings_in
     from replay.diagnose_report import markdown_report, report_json, text_report
 
@@ -38,13 +58,21 @@ def diagnose_command(args: argparse.Namespace) -> int:
     progress = source.is_dir() and not args.json and sys.stderr.isatty()
     diagnoses = diagnose_paths(recordings, workers=None if args.ray else args.workers, ray=args.ray,
                                progress=progress)
+    added = None if extension is None else extension(diagnoses, recordings)
+    report = report_json(diagnoses)
+    text, markdown = text_report(diagnoses), markdown_report(diagnoses)
+    if added is not None:
+        for episode in report["episodes"]:
+            episode["what_if"] = added.episodes.get(episode["file"])
+        report["what_if"] = dict(added.summary)
+        text, markdown = f"{text}\n\n{added.text}", f"{markdown}\n{added.markdown}"
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(markdown_report(diagnoses), encoding="utf-8")
+        args.out.write_text(markdown, encoding="utf-8")
     if args.json:
-        print(json.dumps(report_json(diagnoses), indent=2, sort_keys=True))
+        print(json.dumps(report, indent=2, sort_keys=True))
     else:
-        print(text_report(diagnoses))
+        print(text)
         if args.out is not None:
             print(f"report: {args.out}")
     broken = [d for d in diagnoses if d.error is not None]
