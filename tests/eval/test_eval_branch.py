@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 from pathlib import Path
 from typing import Any
 
@@ -163,3 +164,25 @@ def test_many_branches_on_a_backend_resume_and_summarise(source: Path, tmp_path:
     assert [o["result"] for o in again] == [o["result"] for o in first[:2]]
     summary = summarise(first)
     assert summary["branches"] == 3 and summary["errors"] == 1
+
+
+def test_the_branch_command_from_the_first_divergence_and_over_a_directory(source: Path, tmp_path: Path,
+                                                                          capsys: pytest.CaptureFixture[str]) -> None:
+    from ogamus.cli import main
+
+    out = tmp_path / "b.mcap"
+    assert main(["branch", str(source), "--at", "first-divergence", "--out", str(out), "--json"]) == 0
+    single = json.loads(capsys.readouterr().out)
+    assert single["at"] == 0 and single["same_actions"]  # gt perception never diverges: from the start, unchanged
+    folder = tmp_path / "run" / "gt"
+    folder.mkdir(parents=True)
+    (folder / source.name).write_bytes(source.read_bytes())
+    assert main(["branch", str(tmp_path / "run"), "--at", "3", "--all", "--workers", "1", "--out",
+                 str(tmp_path / "branches"), "--json"]) == 0
+    many = json.loads(capsys.readouterr().out)
+    assert many["summary"]["branches"] == 1 and many["summary"]["same_actions"] == 1
+    assert (tmp_path / "branches" / "gt" / source.name).is_file()
+    assert main(["branch", str(tmp_path / "run"), "--at", "3", "--out", str(tmp_path / "none"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["summary"]["branches"] == 0  # without --all: failures only
+    with pytest.raises(SystemExit):
+        main(["branch", str(source), "--at", "soon", "--out", str(out)])
