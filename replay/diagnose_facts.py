@@ -271,7 +271,7 @@ class _Matcher:
     steps: a symbol moves only when detected, the geometry only when the agent manipulates something)."""
 
     def __init__(self) -> None:
-        from ogamus.eval.metrics import match_objects  # pure functions; the evaluation harness stays unimported
+        from ogamus.belief.scoring import match_objects
 
         self.match_objects = match_objects
         self.cache: dict[tuple[str, tuple[float, float, float], int, bool], str | None] = {}

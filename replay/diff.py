@@ -15,8 +15,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from ogamus.belief.scoring import PrecisionRecall, compare_atoms, match_objects
 from ogamus.core import Atom, Belief, GroundTruth
-from ogamus.eval.metrics import PrecisionRecall, compare_atoms, match_objects
 
 ALL = "all"  # key of the all-predicates score
 PROBABILITY_TOLERANCE = 1e-9  # smaller differences are float noise, not a change

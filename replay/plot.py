@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ogamus.belief.scoring import EVALUATED_PREDICATES, match_objects
 from ogamus.core import Atom, Belief, GridSnapshot, GTObject, Pose
-from ogamus.eval.metrics import EVALUATED_PREDICATES, match_objects
 from recorder import topics as T
 from recorder.reader import EpisodeReader
 from replay.errors import ReplayError

@@ -36,8 +36,7 @@ from ogamus.core.types import (
 )
 
 if TYPE_CHECKING:
-    from ogamus.agent.agent import AgentOutcome
-    from ogamus.eval.suite import RowConfig
+    from ogamus.agent.agent import AgentConfig, AgentOutcome
 
 ROBOTHOR_RANDOM_ACTIONS: tuple[str, ...] = ("MoveAhead", "RotateLeft", "RotateRight", "LookUp", "LookDown", "Stop")
 
@@ -151,6 +150,21 @@ class RandomAgent:
 
 
 # --------------------------------------------------------------------------- agents by name
+
+
+class RowConfig(Protocol):
+    """What an agent's factory reads of a suite's row (``ogamus.eval.suite.RowConfig`` has it)."""
+
+    @property
+    def agent(self) -> str: ...
+
+    @property
+    def agent_args(self) -> Mapping[str, Any]: ...
+
+    @property
+    def seed(self) -> int: ...
+
+    def agent_config(self) -> AgentConfig: ...
 
 
 @dataclass(frozen=True)

@@ -145,7 +145,7 @@ def _finished_recordings(directory: Path) -> dict[tuple[str, str], tuple[str, An
 
 def single_episode(domain: str, goal: str, layout: str, seed: int, max_steps: int) -> EpisodeSpec:
     """An episode for a user's own domain and goal, starting at a free pose of the scene."""
-    from ogamus.sim.tasks import random_start
+    from ogamus.sim.starts import random_start
 
     position, yaw = random_start(SceneSpec(layout, seed), seed)
     return EpisodeSpec(

@@ -57,7 +57,7 @@ class RssSampler:
 
 
 def long_episode(steps: int, layout: str = "apartment", seed: int = 2000) -> EpisodeSpec:
-    from ogamus.sim.tasks import random_start
+    from ogamus.sim.starts import random_start
 
     position, yaw = random_start(SceneSpec(layout, seed), seed)
     return EpisodeSpec(f"memory-{layout}-{seed}", "objnav", SceneSpec(layout, seed), LONG_GOAL, "objnav", position,

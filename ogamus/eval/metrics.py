@@ -12,12 +12,11 @@ only objects that match GT ones count), micro-averaged over the episode, also pe
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
-from ogamus.core.types import Atom, Belief, EpisodeInfo, EpisodeResult, GroundTruth, GTObject, ObjectBelief, StepRecord
-
-EVALUATED_PREDICATES: frozenset[str] = frozenset({"on", "inside", "open", "close_to", "viewing", "holding"})
+from ogamus.belief.scoring import PrecisionRecall, compare_atoms, match_objects
+from ogamus.core.types import Belief, EpisodeInfo, EpisodeResult, GroundTruth, GTObject, StepRecord
 
 
 def wilson_interval(successes: int, trials: int, z: float = 1.959963984540054) -> tuple[float, float]:
@@ -51,69 +50,6 @@ def soft_spl(start_distance: float, end_distance: float, shortest: float, path: 
     if shortest <= 0.0:
         return progress
     return progress * shortest / max(path, shortest)
-
-
-def match_objects(
-    objects: Sequence[ObjectBelief], truth: Sequence[GTObject], max_distance: float = 0.5
-) -> dict[str, str]:
-    """One-to-one greedy matching of belief objects to GT objects of the same class by 3-D distance."""
-    pairs: list[tuple[float, str, str]] = []
-    for o in objects:
-        for g in truth:
-            if o.cls != g.type:
-                continue
-            d = _distance_to_box(o.position, g.aabb_min, g.aabb_max)
-            if d <= max_distance:
-                pairs.append((d, o.id, g.id))
-    pairs.sort()
-    matched: dict[str, str] = {}
-    used: set[str] = set()
-    for _, oid, gid in pairs:
-        if oid not in matched and gid not in used:
-            matched[oid] = gid
-            used.add(gid)
-    return matched
-
-
-def _distance_to_box(point: Sequence[float], lo: Sequence[float], hi: Sequence[float]) -> float:
-    """0 inside the box: a belief position sits on the visible surface, not at the centre."""
-    return math.dist(point, [min(max(p, a), b) for p, a, b in zip(point, lo, hi, strict=True)])
-
-
-@dataclass
-class PrecisionRecall:
-    true_positives: int = 0
-    predicted: int = 0
-    actual: int = 0
-
-    @property
-    def precision(self) -> float:
-        return self.true_positives / self.predicted if self.predicted else 1.0
-
-    @property
-    def recall(self) -> float:
-        return self.true_positives / self.actual if self.actual else 1.0
-
-    def add(self, predicted: set[Atom], actual: set[Atom]) -> None:
-        self.true_positives += len(predicted & actual)
-        self.predicted += len(predicted)
-        self.actual += len(actual)
-
-
-def compare_atoms(
-    state: Iterable[Atom], truth: Iterable[Atom], matching: Mapping[str, str]
-) -> tuple[set[Atom], set[Atom]]:
-    """Belief atoms translated to GT ids, and GT atoms restricted to matched objects (evaluated predicates)."""
-    matched_gt = set(matching.values())
-    predicted = {
-        Atom(a.predicate, tuple(matching[x] for x in a.args))
-        for a in state
-        if a.predicate in EVALUATED_PREDICATES and a.args and all(x in matching for x in a.args)
-    }
-    actual = {
-        a for a in truth if a.predicate in EVALUATED_PREDICATES and a.args and all(x in matched_gt for x in a.args)
-    }
-    return predicted, actual
 
 
 @dataclass

@@ -42,6 +42,20 @@ def eval_state(worker: Worker) -> WorkerState:
     state: WorkerState = worker.resource(EVAL_RESOURCE, WorkerState)
     return state
 
+
+@dataclass(frozen=True)
+class EpisodeWork:
+    """A suite's ``Job`` as a unit of work for the backends of ``ogamus.core.workers``."""
+
+    job: Job
+
+    @property
+    def key(self) -> str:
+        return self.job.key
+
+    def run_in(self, worker: Worker) -> JobOutcome:
+        return eval_state(worker).run(self.job)
+
 RESULTS_NAME = "results.jsonl"
 ERRORS_NAME = "errors.jsonl"
 LINE_FORMAT = "ogamus.eval.result/1"
@@ -338,7 +352,7 @@ def _run_unlocked(jobs: Sequence[Job], backend: Backend, store: ResultStore, pro
     start = time.perf_counter()
     ran = 0
     with tqdm(total=len(todo), disable=not progress or not todo, unit="episode", desc="eval", leave=False) as bar:
-        stream = backend.run(todo)
+        stream = backend.run([EpisodeWork(job) for job in todo])
         try:
             outcome: JobOutcome
             for outcome in stream:

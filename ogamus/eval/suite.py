@@ -199,12 +199,6 @@ class Job:
     def key(self) -> str:
         return job_key(self.row.name, self.task, self.spec.episode)
 
-    def run_in(self, worker: Any) -> Any:
-        """Run the episode with the worker's simulator and agents (a ``JobOutcome``; ``ogamus.core.workers``)."""
-        from ogamus.eval.pool import eval_state
-
-        return eval_state(worker).run(self)
-
     @property
     def fingerprint(self) -> str:
         """Digest of everything that determines the episode: a stored result is reused only when it matches."""

@@ -16,8 +16,7 @@ from torch import nn
 
 from ogamus.core.classes import CLASSES
 from ogamus.core.errors import ConfigError
-from ogamus.learning.datasets import input_spec
-from ogamus.learning.features import BOX_CROP_SIZE, BOX_FEATURES, CROP_MARGIN
+from ogamus.learning.features import BOX_CROP_SIZE, BOX_FEATURES, CROP_MARGIN, input_spec
 from ogamus.learning.models import DETECTOR_INPUT, DETECTOR_STRIDE, build
 
 CHECKPOINT_FORMAT = 1

@@ -120,7 +120,6 @@ def _print_card(card: Any, out: Path, as_json: bool) -> int:
 
 
 def collect_command(args: argparse.Namespace) -> int:
-    from ogamus.learning.datasets import collect
 
     files = collect(args.split, args.episodes, args.out, tasks_dir=args.tasks_dir, max_steps=args.max_steps,
                     progress=not args.json)
@@ -162,7 +161,6 @@ def eval_perception_command(args: argparse.Namespace) -> int:
 
     with tempfile.TemporaryDirectory(prefix="ogamus-eval-perception-") as tmp:
         if args.recordings is None:
-            from ogamus.learning.datasets import collect
 
             collect(args.split, args.episodes, Path(tmp), max_steps=args.max_steps, progress=not args.json)
             files = recording_files([Path(tmp)])
@@ -186,3 +184,44 @@ def _check_split(files: list[Path], split: str) -> None:
     if wrong:
         raise DatasetError(f"--split {split} but these recordings belong to another split: {', '.join(wrong[:10])}")
 
+
+# --------------------------------------------------------------------------- composition: recording a split
+
+COLLECTED_TASKS: tuple[str, ...] = ("on", "open", "close", "objnav")
+
+
+def collection_specs(split: str, episodes: int, tasks_dir: Path, max_steps: int | None = None) -> list[Any]:
+    """The first ``episodes`` episodes of ``split``, taken in turn from each task file (on, open, close, objnav)."""
+    from dataclasses import replace
+
+    from ogamus.learning import datasets
+    from ogamus.sim.tasks import load_tasks
+
+    if split not in datasets.SPLIT_SEEDS:
+        raise datasets.DatasetError(f"split must be one of {sorted(datasets.SPLIT_SEEDS)}, got {split!r}")
+    if episodes < 1:
+        raise datasets.DatasetError(f"episodes must be >= 1, got {episodes}")
+    if max_steps is not None and max_steps < 1:
+        raise datasets.DatasetError(f"max_steps must be >= 1, got {max_steps}")
+    per_task = [load_tasks(tasks_dir / f"{split}_{task}.json") for task in COLLECTED_TASKS]
+    chosen: list[Any] = []
+    for k in range(max(len(t) for t in per_task)):
+        for specs in per_task:
+            if k < len(specs) and len(chosen) < episodes:
+                spec = specs[k]
+                chosen.append(spec if max_steps is None else replace(spec, max_steps=min(max_steps, spec.max_steps)))
+    return chosen
+
+
+def collect(split: str, episodes: int, out: Path, *, tasks_dir: Path | None = None,
+            max_steps: int | None = None, progress: bool = True) -> list[str]:
+    """Record ``episodes`` episodes of ``split`` with GT perception into ``out``; returns the file names.
+    ``tasks_dir``: the folder of ``<split>_<task>.json`` files (None: the shipped task sets)."""
+    from ogamus.agent.agent import AgentConfig
+    from ogamus.core.data import TASK_SETS, shipped
+    from ogamus.eval.episodes import run_episodes
+
+    tasks_dir = shipped(TASK_SETS) if tasks_dir is None else tasks_dir
+    specs = collection_specs(split, episodes, tasks_dir, max_steps)
+    report = run_episodes(specs, AgentConfig(), record=out, progress=progress)
+    return list(report.files)

@@ -35,15 +35,15 @@ from ogamus.core.classes import CLASSES, CONTAINER, OPENABLE, RECEPTACLE
 from ogamus.core.errors import ConfigError
 from ogamus.core.types import Box, Detection, GroundTruth, Observation
 from ogamus.learning.features import (
-    BOX_CROP_SIZE,
     BOX_FEATURES,
     CROP_CHANNELS,
     CROP_SIZE,
-    FEATURE_VERSION,
+    MIN_PIXELS,
     OPEN_FEATURES,
     RELATION_FEATURES,
     RELATION_ITEMS,
     box_features,
+    input_spec,
     open_crop,
     open_features,
     relation_features,
@@ -58,7 +58,6 @@ CARD_NAME = "card.json"
 CARD_FORMAT = 1
 KINDS: tuple[str, ...] = ("detector", "open", "relation", "boxes")
 RELATION_LABELS: tuple[str, ...] = ("none", "on", "inside")
-MIN_PIXELS = 20
 MATCH_IOU = 0.5
 BACKGROUND_IOU = 0.3  # a detected box overlapping every object less than this is background
 CLASS_INDEX: dict[str, int] = {c: i for i, c in enumerate(CLASSES)}
@@ -230,12 +229,6 @@ class DatasetCard:
                            shards={k: tuple(v) for k, v in d["shards"].items()}, counts=dict(d["counts"]),
                            input_spec=dict(d["input_spec"]), classes=tuple(d["classes"]), format=int(d["format"]),
                            detector=d.get("detector"))
-
-
-def input_spec() -> dict[str, Any]:
-    return {"crop_size": CROP_SIZE, "crop_channels": CROP_CHANNELS, "open_features": OPEN_FEATURES,
-            "relation_features": RELATION_FEATURES, "box_crop_size": BOX_CROP_SIZE, "box_features": BOX_FEATURES,
-            "feature_version": FEATURE_VERSION, "min_pixels": MIN_PIXELS}
 
 
 def recording_files(paths: Iterable[Path]) -> list[Path]:
@@ -487,44 +480,3 @@ def split_folders(data: Path) -> Iterator[tuple[str, Path]]:
     for split in SPLIT_SEEDS:
         if (data / split / CARD_NAME).is_file():
             yield split, data / split
-
-
-# --------------------------------------------------------------------------- collecting recordings
-
-TASKS: tuple[str, ...] = ("on", "open", "close", "objnav")
-
-
-def collection_specs(split: str, episodes: int, tasks_dir: Path, max_steps: int | None = None) -> list[Any]:
-    """The first ``episodes`` episodes of ``split``, taken in turn from each task file (on, open, close, objnav)."""
-    from dataclasses import replace
-
-    from ogamus.sim.tasks import load_tasks
-
-    if split not in SPLIT_SEEDS:
-        raise DatasetError(f"split must be one of {sorted(SPLIT_SEEDS)}, got {split!r}")
-    if episodes < 1:
-        raise DatasetError(f"episodes must be >= 1, got {episodes}")
-    if max_steps is not None and max_steps < 1:
-        raise DatasetError(f"max_steps must be >= 1, got {max_steps}")
-    per_task = [load_tasks(tasks_dir / f"{split}_{task}.json") for task in TASKS]
-    chosen: list[Any] = []
-    for k in range(max(len(t) for t in per_task)):
-        for specs in per_task:
-            if k < len(specs) and len(chosen) < episodes:
-                spec = specs[k]
-                chosen.append(spec if max_steps is None else replace(spec, max_steps=min(max_steps, spec.max_steps)))
-    return chosen
-
-
-def collect(split: str, episodes: int, out: Path, *, tasks_dir: Path | None = None,
-            max_steps: int | None = None, progress: bool = True) -> list[str]:
-    """Record ``episodes`` episodes of ``split`` with GT perception into ``out``; returns the file names.
-    ``tasks_dir``: the folder of ``<split>_<task>.json`` files (None: the shipped task sets)."""
-    from ogamus.agent.agent import AgentConfig
-    from ogamus.core.data import TASK_SETS, shipped
-    from ogamus.eval.episodes import run_episodes
-
-    tasks_dir = shipped(TASK_SETS) if tasks_dir is None else tasks_dir
-    specs = collection_specs(split, episodes, tasks_dir, max_steps)
-    report = run_episodes(specs, AgentConfig(), record=out, progress=progress)
-    return list(report.files)

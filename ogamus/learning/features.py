@@ -18,6 +18,7 @@ inputs (from belief boxes or detections), so a model never sees features compute
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,6 +45,14 @@ DEPTH_SCALE = 5.0  # metres; divides depths and heights to keep features near [-
 # the box classifier's crop: most household items span under 32 px of the 224 frame, so a larger crop would
 # only repeat pixels (and cost three times the compute on the 2-core machine)
 BOX_CROP_SIZE = 32
+MIN_PIXELS = 20  # visible pixels of a ground-truth object below which it is not a sample
+
+
+def input_spec() -> dict[str, Any]:
+    """What the models' inputs are made of: a dataset and a checkpoint of another spec do not fit this code."""
+    return {"crop_size": CROP_SIZE, "crop_channels": CROP_CHANNELS, "open_features": OPEN_FEATURES,
+            "relation_features": RELATION_FEATURES, "box_crop_size": BOX_CROP_SIZE, "box_features": BOX_FEATURES,
+            "feature_version": FEATURE_VERSION, "min_pixels": MIN_PIXELS}
 
 
 def _resize_indices(start: int, stop: int, size: int) -> NDArray[np.int64]:

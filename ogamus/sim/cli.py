@@ -67,7 +67,7 @@ def view_command(args: argparse.Namespace) -> int:
 
     from ogamus.core.types import SceneSpec
     from ogamus.sim.env import HouseholdEnv
-    from ogamus.sim.tasks import random_start
+    from ogamus.sim.starts import random_start
     from ogamus.sim.viz import compose_view
 
     spec = SceneSpec(args.layout, args.seed)

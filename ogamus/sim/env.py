@@ -48,6 +48,7 @@ from ogamus.sim.geometry import Frame
 from ogamus.sim.meshes import write_meshes
 from ogamus.sim.navgrid import NavGrid, disc_hits_rects
 from ogamus.sim.scene import SceneDescription, find_spot, generate_scene
+from ogamus.sim.starts import random_start
 from ogamus.sim.state import SceneState, distance_to_boxes
 
 _SIGNS = np.array([[sx, sy, sz] for sx in (0, 1) for sy in (0, 1) for sz in (0, 1)], dtype=np.float64)
@@ -144,8 +145,6 @@ class HouseholdEnv:
             if cls in open_at_start and state.openable[i]:
                 state.set_open(i, True)
         if position is None:
-            from ogamus.sim.tasks import random_start
-
             position, yaw = random_start(scene, scene.seed)
         try:
             pos = [float(v) for v in position]

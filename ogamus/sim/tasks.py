@@ -29,9 +29,10 @@ import numpy as np
 from ogamus.core.classes import CLASSES, CONTAINER, OPENABLE, PICKUPABLE, RECEPTACLE
 from ogamus.core.data import TASK_SETS, resolve_shipped
 from ogamus.core.errors import ConfigError, SceneError, TaskFileError
-from ogamus.core.types import EpisodeSpec, SceneSpec, Vec3
+from ogamus.core.types import EpisodeSpec, SceneSpec
 from ogamus.sim.navgrid import NavGrid, disc_hits_rects
 from ogamus.sim.scene import LAYOUTS, SceneDescription, find_spot, generate_scene, scene_rng
+from ogamus.sim.starts import AGENT_RADIUS, scene_grid, start_pose
 from ogamus.sim.state import SceneState, distance_to_boxes
 
 if TYPE_CHECKING:
@@ -44,7 +45,6 @@ MAX_STEPS: dict[str, int] = {"on": 200, "open": 200, "close": 200, "objnav": 500
 OBJNAV_TYPES: tuple[str, ...] = ("alarmclock", "apple", "bowl", "garbagecan", "houseplant", "laptop", "mug",
                                  "television", "vase")
 REACH_WITHIN = 1.0  # a goal object counts as reachable when a free cell lies this close to its footprint
-AGENT_RADIUS = 0.2
 CAMERA_HEIGHT = 1.5
 REACH = 1.5
 HORIZONS = (-60.0, -30.0, 0.0, 30.0, 60.0)
@@ -75,27 +75,6 @@ def goal_types(goal: str) -> list[str]:
 
 
 # --------------------------------------------------------------------------- scene helpers
-
-
-def scene_grid(scene: SceneDescription, radius: float = AGENT_RADIUS, resolution: float = 0.05) -> NavGrid:
-    """The navigable grid of a scene in its initial state."""
-    return NavGrid.build(scene.floor_rects(), scene.obstacle_rects(), radius, resolution)
-
-
-def random_start(scene: SceneSpec, seed: int) -> tuple[Vec3, float]:
-    """A free floor position (kept 0.15 m further from obstacles than needed) and a yaw multiple of 90."""
-    description = generate_scene(scene.layout, scene.seed)
-    rng = scene_rng(scene.layout, seed, "start")
-    return _start_pose(description, rng, scene_grid(description, radius=AGENT_RADIUS + 0.15))
-
-
-def _start_pose(scene: SceneDescription, rng: np.random.Generator, roomy: NavGrid) -> tuple[Vec3, float]:
-    rows, cols = np.nonzero(roomy.free)
-    if len(rows) == 0:
-        raise SceneError(f"scene {scene.layout}/{scene.seed} has no free floor for the agent")
-    k = int(rng.integers(len(rows)))
-    x, y = roomy.centre(int(rows[k]), int(cols[k]))
-    return (round(x, 3), round(y, 3), 0.0), float(rng.choice([0.0, 90.0, 180.0, 270.0]))
 
 
 @dataclass
@@ -343,7 +322,7 @@ def _scene_episodes(task: str, layout: str, seed: int, per_scene: int, max_steps
     for _ in range(6 * per_scene):
         if len(made) >= per_scene:
             break
-        position, yaw = _start_pose(scene, rng, roomy)
+        position, yaw = start_pose(scene, rng, roomy)
         open_types: tuple[str, ...] = ()
         reach = facts.reach_mask(position[0], position[1])
         options = [c for c in _candidates(task, facts, reach) if c not in used]
@@ -608,7 +587,7 @@ def load_tasks(path: Path | str, *, check_starts: bool = False) -> list[EpisodeS
     """Read and validate a task file (a JSON list of episodes), given by path or as a shipped task set's name
     (``"test_on"``); see ``parse_tasks`` for ``check_starts``."""
     name = str(path)
-    if not Path(path).is_file():
+    if not Path(path).is_file() and Path(path).suffix == "" and "/" not in name and "\\" not in name:
         try:
             path = resolve_shipped(path, TASK_SETS, "task set")
         except ConfigError as exc:

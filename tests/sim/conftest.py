@@ -2,18 +2,13 @@
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Iterator
-from pathlib import Path
 
 import pytest
 
-# tests/envtest.py (the Env conformance mixin) lives one level up and tests/ is not a package
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
 from ogamus.core import SceneSpec
 from ogamus.sim.env import HouseholdEnv
-from ogamus.sim.tasks import random_start
+from ogamus.sim.starts import random_start
 
 KITCHEN = SceneSpec("kitchen", 0)
 

@@ -24,7 +24,8 @@ from ogamus.core import (
 from ogamus.sim.config import SimConfig
 from ogamus.sim.env import HouseholdEnv
 from ogamus.sim.errors import EnvStateError
-from ogamus.sim.tasks import random_start, witness_pose
+from ogamus.sim.starts import random_start
+from ogamus.sim.tasks import witness_pose
 
 KITCHEN = SceneSpec("kitchen", 0)
 

@@ -17,8 +17,8 @@ from ogamus.core.classes import CLASSES, OPENABLE, PICKUPABLE
 from ogamus.sim.catalog import build_model
 from ogamus.sim.geometry import JointKind, rects_overlap
 from ogamus.sim.scene import LAYOUTS, ROOM_KINDS, SceneDescription, generate_scene
+from ogamus.sim.starts import scene_grid
 from ogamus.sim.state import SceneState
-from ogamus.sim.tasks import scene_grid
 
 
 def digest(scene: SceneDescription) -> str:
