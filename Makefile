@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test wheel-check venv clean
+.PHONY: demo test test-fast wheel-check venv clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -23,6 +23,12 @@ test: $(STAMP)
 	$(BIN)/ruff check ogamus recorder replay tests
 	$(BIN)/mypy ogamus recorder replay
 	$(BIN)/pytest
+
+# the quick loop while working: lint, types, and the tests not marked slow
+test-fast: $(STAMP)
+	$(BIN)/ruff check ogamus recorder replay tests
+	$(BIN)/mypy ogamus recorder replay
+	$(BIN)/pytest -m "not slow"
 
 # build the wheel, install it into a fresh venv outside the checkout, run demo / run / eval from an empty folder
 wheel-check: $(STAMP)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -68,7 +69,12 @@ def run_inspect(args: argparse.Namespace) -> int:
     else:
         print(_format(report))
     # --check is a test: a script must see the problems it found (1), a plain look at a damaged file is not
-    return 1 if args.check and report["problems"] else 0
+    problems = report["problems"]
+    if args.check and problems:
+        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+        print(f"ogamus inspect: error: {path}: {len(problems)} problem(s): {problems[0]}{more}", file=sys.stderr)
+        return 1
+    return 0
 
 
 def _format(report: dict[str, Any]) -> str:

@@ -117,7 +117,8 @@ def resolve_reference(spec: str, kind: str = "plug-in") -> Callable[..., Any]:
     try:
         module = importlib.import_module(module_name)
     except ImportError as exc:
-        raise RegistryError(f"{kind} {spec!r}: cannot import module {module_name!r}: {exc}") from exc
+        raise RegistryError(f"{kind} {spec!r}: cannot import module {module_name!r}: {exc} (is its folder on "
+                            f"PYTHONPATH?)") from exc
     obj: Any = module
     for part in attr_path.split("."):
         try:

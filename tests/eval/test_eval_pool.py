@@ -83,6 +83,7 @@ def test_stored_results_of_another_configuration_are_refused(tmp_path: Path) -> 
         run_jobs(changed, InProcess(), out, progress=False)
 
 
+@pytest.mark.slow  # spawned worker processes
 def test_two_pool_workers_give_the_same_episodes_as_one(tmp_path: Path) -> None:
     from eval_plugin_helpers import ALIAS_DETECTOR
 

@@ -7,6 +7,8 @@ from ogamus.core.workers import InProcess, RayPool
 from ogamus.eval.pool import run_jobs
 from ogamus.eval.suite import load_suite
 
+pytestmark = pytest.mark.slow  # a Ray instance
+
 ray = pytest.importorskip("ray", reason="ray is an optional extra: pip install 'ogamus[ray]'")
 
 

@@ -23,6 +23,8 @@ from ogamus.core import OgamusError
 from recorder import EpisodeReader, recover
 from recorder import topics as T
 
+pytestmark = pytest.mark.slow  # subprocess kills
+
 REPO = Path(__file__).resolve().parents[2]
 EPISODES = 3
 MAX_STEPS = 12

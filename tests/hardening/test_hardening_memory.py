@@ -7,10 +7,14 @@ from __future__ import annotations
 
 import mmap
 
+import pytest
+
 from ogamus.agent.agent import Agent, AgentConfig
 from ogamus.eval.memory import RssSampler, long_episode, rss_bytes
 from ogamus.eval.runner import run_episode
 from ogamus.sim import HouseholdEnv, SimConfig
+
+pytestmark = pytest.mark.slow  # a long episode, measured
 
 # generous: a leak that kept one 224x224 RGB-D observation per step would add ~350 KB per step
 MAX_GROWTH_PER_STEP = 64 * 1024

@@ -153,6 +153,7 @@ def same_step(got: StepRecord, want: StepRecord) -> None:
     assert got.observation.rgb.shape == want.observation.rgb.shape
 
 
+@pytest.mark.slow  # a corpus of 100 damaged files
 def test_damaged_recordings_never_crash_inspect_replay_or_view(
     source: tuple[Path, list[StepRecord]], live_copies: list[tuple[bytes, int]], tmp_path: Path
 ) -> None:

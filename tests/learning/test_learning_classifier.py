@@ -21,6 +21,8 @@ from ogamus.learning.training import ALPHAS, Batch, TrainConfig, _box_arrays, _b
 from ogamus.perception.detectors import DETECTORS, Detector
 from ogamus.perception.testing import DetectorContract, contract_observations
 
+pytestmark = pytest.mark.slow  # training
+
 
 def test_second_stage_takes_the_classifiers_class_and_mixes_the_scores() -> None:
     background = len(CLASSES)

@@ -9,6 +9,8 @@ from ogamus.cli import main
 from ogamus.learning.datasets import recording_files
 from ogamus.learning.evaluation import evaluate_perception
 
+pytestmark = pytest.mark.slow  # dataset extraction and training from the command line
+
 
 def test_extract_and_train_from_the_command_line(recordings: dict[str, Path], tmp_path: Path,
                                                   capsys: pytest.CaptureFixture[str]) -> None:

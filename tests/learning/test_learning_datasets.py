@@ -189,6 +189,7 @@ def test_core_packages_do_not_import_torch() -> None:
     assert out.stdout.strip() == "False"
 
 
+@pytest.mark.slow  # three extractions
 def test_merge_equals_one_extraction_of_all_recordings(recordings: dict[str, Path], tmp_path: Path) -> None:
     import shutil
 

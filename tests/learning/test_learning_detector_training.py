@@ -24,6 +24,8 @@ from ogamus.learning.training import (
 from ogamus.perception.detectors import DETECTORS
 from ogamus.perception.metrics import RankedHits, average_precision, match_detections, match_flags
 
+pytestmark = pytest.mark.slow  # training
+
 
 def _random_frame(rng: np.random.Generator) -> tuple[list[tuple[str, float, tuple[int, int, int, int]]],
                                                        list[tuple[str, tuple[int, int, int, int]]]]:

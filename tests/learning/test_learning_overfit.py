@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 import torch
 from torch import nn
 from torch.nn import functional as F
@@ -12,6 +13,8 @@ from torch.nn import functional as F
 from ogamus.core.classes import CLASSES
 from ogamus.learning.models import OpenClassifier, RelationMLP
 from ogamus.learning.training import Batch, TrainConfig, _fit, _open_tensors, _relation_tensors, normalise_features
+
+pytestmark = pytest.mark.slow  # training
 
 MEMORISE = TrainConfig(epochs=40, seed=0, batch_size=8, lr=3e-3, weight_decay=0.0, patience=40, progress=False)
 

@@ -20,6 +20,8 @@ from ogamus.sim import HouseholdEnv, SimConfig
 from ogamus.whatif import fixed_by
 from recorder import EpisodeRecorder
 
+pytestmark = pytest.mark.slow  # what-if branches of recorded episodes
+
 ROOM = SceneSpec("living_room", 2000)
 START = (3.375, 2.525, 0.0)
 OPEN = EpisodeSpec("open-box", "open", ROOM, "(exists (?o - box) (open ?o))", "open_close", START, 90.0, max_steps=40)

@@ -62,6 +62,7 @@ def test_splits_use_disjoint_seeds(shipped: dict[str, list[EpisodeSpec]]) -> Non
     assert not seeds["train"] & seeds["val"] and not seeds["train"] & seeds["test"] and not seeds["val"] & seeds["test"]
 
 
+@pytest.mark.slow  # every shipped episode checked in its scene
 def test_every_shipped_goal_is_achievable_in_its_scene(shipped: dict[str, list[EpisodeSpec]]) -> None:
     checker = TaskChecker()
     problems = [p for episodes in shipped.values() for e in episodes for p in checker.problems(e)]
