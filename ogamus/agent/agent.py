@@ -135,7 +135,6 @@ class AgentOutcome:
     steps: int
     stopped: bool  # the agent executed Stop (believing the goal reached)
     reason: str
-    path_length: float
     planner_calls: int
     final_observation: Observation
     final_belief: Belief
@@ -229,7 +228,7 @@ class Agent:
             if action.kind is ActionKind.STOP:
                 stopped, reason = True, "stop"
                 break
-        return AgentOutcome(steps, stopped, reason, episode.path_length, episode.planner_calls, observation, belief,
+        return AgentOutcome(steps, stopped, reason, episode.planner_calls, observation, belief,
                             dict(clock.seconds))
 
 
@@ -276,7 +275,6 @@ class _Episode:
         self.routine: _Routine | None = None
         self.need_plan = True
         self.last_signature: tuple[Any, ...] | None = None
-        self.path_length = 0.0
         self.inspected: set[str] = set()
         self.acted_on: set[str] = set()  # objects a manipulation was aimed at, whatever came of it
         self.failed_objects: Counter[str] = Counter()
@@ -311,8 +309,6 @@ class _Episode:
         return bool(changed)
 
     def after(self, action: Action, result: ActionResult, observation: Observation) -> None:
-        if action.kind is ActionKind.MOVE_AHEAD and result.success:
-            self.path_length += 0.25
         routine = self.routine
         if routine is None:
             return

@@ -128,7 +128,7 @@ class RandomAgent:
         for observer in observers:
             observer.on_episode_start(info)
         belief = Belief()
-        steps, stopped, path_length = 0, False, 0.0
+        steps, stopped = 0, False
         for t in range(spec.max_steps):
             action = Action(kinds[int(rng.integers(len(kinds)))])
             next_observation, result = env.step(action)
@@ -137,8 +137,6 @@ class RandomAgent:
                                 belief=belief, action=action, result=result)
             for observer in observers:
                 observer.on_step(record)
-            if action.kind is ActionKind.MOVE_AHEAD and result.success:
-                path_length += 0.25
             steps = t + 1
             if on_progress is not None:
                 on_progress(steps)
@@ -146,7 +144,7 @@ class RandomAgent:
             if action.kind is ActionKind.STOP:
                 stopped = True
                 break
-        return AgentOutcome(steps, stopped, "stop" if stopped else "budget", path_length, 0, observation, belief)
+        return AgentOutcome(steps, stopped, "stop" if stopped else "budget", 0, observation, belief)
 
 
 # --------------------------------------------------------------------------- agents by name

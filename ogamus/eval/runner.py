@@ -10,7 +10,8 @@ label: the objects a goal quantifies over are its variables' types ``t1, t2, ...
   (the paper's definition); the shortest path is the geodesic distance to the nearest ``t1`` plus the
   horizontal distance from there to the nearest ``t2`` (a lower bound of the true shortest tour).
 
-DTS is 0 for a successful episode. Path length counts successful ``MoveAhead`` steps, 0.25 m each.
+DTS is 0 for a successful episode. The path length is what the simulator measured, never the agent's own
+account: the horizontal distance between the camera's successive world positions, summed over the episode.
 """
 
 from __future__ import annotations
@@ -62,6 +63,8 @@ class _MeasuredEnv:
         self.env = env
         self.goal = goal
         self.start = _Start()
+        self.walked = 0.0  # metres the agent moved, measured between successive observations
+        self._where: tuple[float, float] | None = None
 
     @property
     def description(self) -> str:
@@ -71,13 +74,19 @@ class _MeasuredEnv:
 
     def reset(self, episode: EpisodeSpec) -> Observation:
         observation = self.env.reset(episode)
+        self.walked, self._where = 0.0, _position(observation)
         truth = _truth(observation)
         distance = self.agent_distance(truth)
         self.start = _Start(distance, distance + _pair_gap(self.goal, truth))
         return observation
 
     def step(self, action: Action) -> tuple[Observation, ActionResult]:
-        return self.env.step(action)
+        observation, result = self.env.step(action)
+        where = _position(observation)
+        if self._where is not None:
+            self.walked += math.dist(self._where, where)
+        self._where = where
+        return observation, result
 
     def close(self) -> None:
         self.env.close()
@@ -124,18 +133,26 @@ def score_episode(
         dts = _pair_distance(goal, truth)
     else:
         dts = env.agent_distance(truth)
+    walked = round(env.walked, 6)  # to the micrometre: the sum of a hundred float steps carries noise below that
     metrics: dict[str, Any] = dict(score.summary())
     if goal.variable_types() and len(goal.variable_types()) == 1:
         metrics["success_robothor"] = float(success and _robothor_success(goal, truth))
     return EpisodeResult(
         episode=spec.episode, task=spec.task, success=success, steps=outcome.steps,
         reason=outcome.reason if not outcome.stopped or success else "stopped, goal false in ground truth",
-        path_length=outcome.path_length, shortest_path=env.start.shortest,
-        spl=spl(success, env.start.shortest, outcome.path_length) if math.isfinite(env.start.shortest) else 0.0,
-        soft_spl=soft_spl(env.start.distance, dts, env.start.shortest, outcome.path_length)
+        path_length=walked, shortest_path=env.start.shortest,
+        spl=spl(success, env.start.shortest, walked) if math.isfinite(env.start.shortest) else 0.0,
+        soft_spl=soft_spl(env.start.distance, dts, env.start.shortest, walked)
         if math.isfinite(env.start.shortest) else 0.0,
         dts=dts if math.isfinite(dts) else -1.0, planner_calls=outcome.planner_calls, metrics=metrics,
     )
+
+
+def _position(observation: Observation) -> tuple[float, float]:
+    """Where the camera stands on the floor, as the simulator says (its world pose; the map pose is the same
+    motion in the episode's start frame)."""
+    pose = observation.world_pose or observation.pose
+    return (pose.x, pose.y)
 
 
 def _truth(observation: Observation) -> GroundTruth:
