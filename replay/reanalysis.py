@@ -30,6 +30,7 @@ from typing import Any, Literal
 from ogamus.belief.anchoring import AnchoringConfig
 from ogamus.belief.state import StateConfig
 from ogamus.core import Belief, ConfigError, RecordingError, StepRecord
+from ogamus.core.config import config_from_dict
 from ogamus.perception.geometry import GeometryConfig
 from ogamus.perception.pipeline import PerceptionPipeline, PipelineConfig
 from recorder import topics as T
@@ -105,9 +106,9 @@ def recorded_pipeline_config(config: Mapping[str, Any]) -> PipelineConfig:
         return PipelineConfig(
             detector=detector.name, detector_args=detector.args, predictor=predictor.name,
             predictor_args=predictor.args,
-            geometry=_dataclass_from(GeometryConfig, pipeline.get("geometry", {})),
-            anchoring=_dataclass_from(AnchoringConfig, pipeline.get("anchoring", {})),
-            state=_dataclass_from(StateConfig, pipeline.get("state", {})),
+            geometry=config_from_dict(GeometryConfig, pipeline.get("geometry", {}), "recorded GeometryConfig"),
+            anchoring=config_from_dict(AnchoringConfig, pipeline.get("anchoring", {}), "recorded AnchoringConfig"),
+            state=config_from_dict(StateConfig, pipeline.get("state", {}), "recorded StateConfig"),
         )
     epsilon = float(config.get("epsilon", DEFAULT_EPSILON))
     min_sightings = int(config.get("min_sightings", DEFAULT_MIN_SIGHTINGS))
@@ -116,15 +117,6 @@ def recorded_pipeline_config(config: Mapping[str, Any]) -> PipelineConfig:
         predictor_args=predictor.args, anchoring=AnchoringConfig(min_sightings=min_sightings),
         state=StateConfig(epsilon=epsilon),
     )
-
-
-def _dataclass_from(cls: type[Any], values: Any) -> Any:
-    known = {f.name: f for f in dataclasses.fields(cls)}
-    values = _mapping(values, cls.__name__)
-    unknown = sorted(set(values) - set(known))
-    if unknown:
-        raise RecordingError(f"recorded {cls.__name__} has unknown field(s) {unknown}; known: {sorted(known)}")
-    return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
 
 
 def replay_pipeline_config(

@@ -15,7 +15,7 @@ import time
 from collections import Counter, deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -23,6 +23,7 @@ from ogamus.belief.anchoring import AnchoringConfig
 from ogamus.belief.state import StateConfig
 from ogamus.belief.vocabulary import is_memory
 from ogamus.core.classes import OPENABLE, PICKUPABLE, RECEPTACLE
+from ogamus.core.config import config_from_dict, config_to_dict
 from ogamus.core.errors import ConfigError, PluginError, guarded
 from ogamus.core.types import (
     Action,
@@ -70,8 +71,13 @@ PUT_CLEARANCE = 0.1  # metres between a Put's target point and the things alread
 PUT_SHIFT = 0.35  # metres: how far a Put's target point may move away from above the object's seen face
 
 
+PIPELINE_KEY = "pipeline"  # in AgentConfig.to_dict(): the pipeline config derived from the fields
+
+
 @dataclass(frozen=True)
 class AgentConfig:
+    CONFIG_FORMAT: ClassVar[str] = "ogamus.agent/1"
+
     detector: str = "gt"
     detector_args: Mapping[str, Any] = field(default_factory=dict)
     predictor: str = "gt"
@@ -103,15 +109,13 @@ class AgentConfig:
         )
 
     def to_dict(self) -> dict[str, Any]:
-        return {
-            "pipeline": self.pipeline_config().to_dict(),
-            "detector": self.detector, "detector_args": dict(self.detector_args),
-            "predictor": self.predictor, "predictor_args": dict(self.predictor_args),
-            "explorer": self.explorer, "explorer_args": dict(self.explorer_args),
-            "planner": self.planner, "planner_timeout": self.planner_timeout, "epsilon": self.epsilon,
-            "min_sightings": self.min_sightings, "approach_distance": self.approach_distance,
-            "max_action_failures": self.max_action_failures, "seed": self.seed,
-        }
+        """Every field (the map's too) and, for readers of the pipeline alone, the pipeline it builds."""
+        return {**config_to_dict(self), PIPELINE_KEY: self.pipeline_config().to_dict()}
+
+    @staticmethod
+    def from_dict(d: Mapping[str, Any], where: str = "agent config") -> AgentConfig:
+        """Inverse of ``to_dict`` (also of the dicts of recordings made before it held ``map``)."""
+        return config_from_dict(AgentConfig, d, where, ignore=(PIPELINE_KEY,))
 
 
 @dataclass(frozen=True)

@@ -40,7 +40,6 @@ from ogamus.core.types import (
 )
 from ogamus.core.workers import Worker
 from ogamus.eval.pool import eval_state
-from ogamus.mapping import MapConfig
 from recorder import topics as T
 from recorder.reader import EpisodeReader
 from recorder.writer import EpisodeWriter
@@ -126,17 +125,14 @@ class BranchOutcome:
 
 def recorded_agent_config(config: Mapping[str, Any], where: Path) -> AgentConfig:
     """The ``AgentConfig`` a recording's ``ogamus.config`` describes (``AgentConfig.to_dict()``'s shape)."""
-    fields = {f.name for f in dataclasses.fields(AgentConfig)} - {"map"}
     missing = sorted(k for k in ("detector", "predictor", "explorer") if not isinstance(config.get(k), str))
     if missing:
         raise BranchError(f"{where}: the recorded config names no {', '.join(missing)} (keys: {sorted(config)}); "
                           f"only recordings made by the ogamus agent can be branched")
-    values = {k: v for k, v in config.items() if k in fields}
-    values["map"] = MapConfig(**config["map"]) if isinstance(config.get("map"), Mapping) else MapConfig()
     try:
-        return AgentConfig(**values)
-    except (TypeError, ConfigError) as exc:
-        raise BranchError(f"{where}: the recorded agent config cannot be rebuilt: {exc}") from exc
+        return AgentConfig.from_dict(config, f"{where}: the recorded agent config")
+    except ConfigError as exc:
+        raise BranchError(f"the agent that made it cannot be rebuilt: {exc}") from exc
 
 
 def branch_metadata(source: Path, at: int, source_config: Mapping[str, Any], config: Mapping[str, Any],

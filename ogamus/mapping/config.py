@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
+from ogamus.core.config import config_to_dict
 from ogamus.core.errors import ConfigError
 
 MIN_RESOLUTION = 0.05
@@ -95,4 +96,4 @@ class MapConfig:
         return self.agent_radius / self.resolution
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        return config_to_dict(self)

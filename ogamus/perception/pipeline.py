@@ -21,12 +21,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from ogamus.belief.anchoring import AnchoringConfig, anchor, follow_manipulation
 from ogamus.belief.predictors import PREDICTORS, PredicatePredictor
 from ogamus.belief.state import StateConfig, resolve_action_effect, update_state
+from ogamus.core.config import config_from_dict, config_to_dict
 from ogamus.core.errors import ConfigError, PluginError, guarded
 from ogamus.core.types import Atom, Belief, Detection, ObjectBelief, Observation, Vec3
 from ogamus.perception.boxes import box_inside_image
@@ -65,28 +66,10 @@ class PipelineConfig:
     @staticmethod
     def from_dict(d: Mapping[str, Any]) -> PipelineConfig:
         """Inverse of ``to_dict``; missing keys take their defaults, unknown keys raise ``ConfigError``."""
-        nested = {"geometry": GeometryConfig, "anchoring": AnchoringConfig, "state": StateConfig}
-        top = {f.name for f in fields(PipelineConfig)}
-        unknown = sorted(set(d) - top)
-        if unknown:
-            raise ConfigError(f"pipeline config has unknown key(s) {unknown}; known: {sorted(top)}")
-        values: dict[str, Any] = {k: v for k, v in d.items() if k not in nested}
-        for key, cls in nested.items():
-            part = d.get(key, {})
-            known = {f.name for f in fields(cls)}
-            bad = sorted(set(part) - known)
-            if bad:
-                raise ConfigError(f"pipeline config {key!r} has unknown key(s) {bad}; known: {sorted(known)}")
-            values[key] = cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in part.items()})
-        return PipelineConfig(**values)
+        return config_from_dict(PipelineConfig, d, "pipeline config")
 
     def to_dict(self) -> dict[str, Any]:
-        return {
-            "detector": self.detector, "detector_args": dict(self.detector_args),
-            "predictor": self.predictor, "predictor_args": dict(self.predictor_args),
-            "min_score": self.min_score, "nms_iou": self.nms_iou,
-            "geometry": _fields(self.geometry), "anchoring": _fields(self.anchoring), "state": _fields(self.state),
-        }
+        return config_to_dict(self)
 
 
 @dataclass(frozen=True)
@@ -193,11 +176,3 @@ class PerceptionPipeline:
             if not (isinstance(p, int | float) and math.isfinite(p) and 0.0 <= p <= 1.0):
                 raise PluginError(f"predictor {self.config.predictor!r} returned p={p!r} for {atom}, outside [0, 1]")
         return {atom: float(p) for atom, p in predictions.items()}
-
-
-def _fields(config: object) -> dict[str, Any]:
-    from dataclasses import asdict, is_dataclass
-
-    if not is_dataclass(config) or isinstance(config, type):
-        raise TypeError(f"expected a config dataclass instance, got {config!r}")
-    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(config).items()}

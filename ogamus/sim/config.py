@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
+from ogamus.core.config import config_to_dict
 from ogamus.core.errors import ConfigError
 
 
@@ -69,4 +70,4 @@ class SimConfig:
             raise ConfigError("invalid SimConfig: " + "; ".join(problems))
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        return config_to_dict(self)
