@@ -40,7 +40,7 @@ def test_a_recording_made_before_the_map_was_recorded_still_reads() -> None:
 def test_unknown_keys_and_other_formats_are_refused_with_what_is_known() -> None:
     with pytest.raises(ConfigError, match=r"unknown key\(s\) \['detecter'\]; AgentConfig has .*'detector'"):
         AgentConfig.from_dict({"detecter": "gt"})
-    with pytest.raises(ConfigError, match="of format 'ogamus.agent/9'"):
+    with pytest.raises(ConfigError, match=r"of format 'ogamus\.agent/9'"):
         AgentConfig.from_dict({"format": "ogamus.agent/9"})
     with pytest.raises(ConfigError, match=r"map: unknown key\(s\) \['size'\]"):
         AgentConfig.from_dict({"map": {"size": 3}})
