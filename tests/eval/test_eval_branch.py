@@ -186,3 +186,17 @@ def test_the_branch_command_from_the_first_divergence_and_over_a_directory(sourc
     assert json.loads(capsys.readouterr().out)["summary"]["branches"] == 0  # without --all: failures only
     with pytest.raises(SystemExit):
         main(["branch", str(source), "--at", "soon", "--out", str(out)])
+
+
+@pytest.mark.slow  # spawned worker processes
+def test_branches_on_two_workers_equal_those_in_process(source: Path, tmp_path: Path) -> None:
+    from ogamus.core.workers import LocalPool
+
+    def jobs(folder: str) -> list[BranchJob]:
+        return [BranchJob(str(source), str(tmp_path / folder / f"b{at}.mcap"), at, BranchPlugins(detector="noisy-gt"),
+                          modules=()) for at in (1, 3, 5)]
+
+    alone = branch_many(jobs("one"), InProcess(), progress=False)
+    pooled = branch_many(jobs("two"), LocalPool(2), progress=False)
+    assert [o["result"] for o in alone] == [o["result"] for o in pooled]
+    assert [_actions(Path(o["output"])) for o in alone] == [_actions(Path(o["output"])) for o in pooled]
