@@ -41,6 +41,7 @@ from ogamus.core.types import (
     StepRecord,
     Vec3,
 )
+from ogamus.core.version import code_version
 from ogamus.mapping import EXPLORERS, MapConfig, NavigationGoal, Navigator, OccupancyMap, look_around_actions
 from ogamus.perception.pipeline import PerceptionPipeline, PipelineConfig
 from ogamus.planning import (
@@ -181,8 +182,6 @@ class Agent:
         on_progress: Callable[[int], None] | None = None,
         branch: BranchPoint | None = None,
     ) -> AgentOutcome:
-        from ogamus import __version__
-
         # built before the episode starts, so a plug-in that cannot be built fails before any step
         branch_pipeline = None if branch is None else _pipeline(branch.config)
 
@@ -194,7 +193,7 @@ class Agent:
         simulator = str(getattr(env, "description", f"{type(env).__module__}.{type(env).__name__}"))
         if info is None:  # a branch's recording names the plug-ins its outcome is due to
             info = EpisodeInfo(spec, domain.text, (self.config if branch is None else branch.config).to_dict(),
-                               __version__, simulator)
+                               code_version(), simulator)
         for observer in observers:
             observer.on_episode_start(info)
         belief = Belief()

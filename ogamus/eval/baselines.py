@@ -115,15 +115,15 @@ class RandomAgent:
         info: EpisodeInfo | None = None,
         on_progress: Callable[[int], None] | None = None,
     ) -> AgentOutcome:
-        from ogamus import __version__
         from ogamus.agent.agent import AgentOutcome
+        from ogamus.core.version import code_version
         from ogamus.planning import load_domain
 
         kinds = self.config.kinds()
         rng = np.random.default_rng([self.config.seed, zlib.crc32(spec.episode.encode())])
         observation = env.reset(spec)
         if info is None:
-            info = EpisodeInfo(spec, load_domain(spec.domain).text, self.config.to_dict(), __version__,
+            info = EpisodeInfo(spec, load_domain(spec.domain).text, self.config.to_dict(), code_version(),
                                type(env).__name__)
         for observer in observers:
             observer.on_episode_start(info)

@@ -109,7 +109,7 @@ def row_statistics(outcomes: Sequence[JobOutcome]) -> dict[str, Any]:
 
 def build_report(suite: Suite, summary: RunSummary) -> dict[str, Any]:
     """Everything the markdown and the plots show, JSON-able."""
-    from ogamus import __version__
+    from ogamus.core.version import code_version
 
     by_cell: dict[tuple[str, str], list[JobOutcome]] = {}
     for job in summary.jobs:
@@ -133,7 +133,7 @@ def build_report(suite: Suite, summary: RunSummary) -> dict[str, Any]:
               for o in summary.errors.values()]
     return {
         "format": REPORT_FORMAT, "created": datetime.now(UTC).isoformat(timespec="seconds"),
-        "code_version": __version__, "suite": suite.to_dict(), "run": summary.to_dict(), "tasks": tasks,
+        "code_version": code_version(), "suite": suite.to_dict(), "run": summary.to_dict(), "tasks": tasks,
         "skipped_rows": [s.to_dict() for s in suite.skipped],
         "errors": [{**e, "error": e["error"][0]} for e in errors],
     }
