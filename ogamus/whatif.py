@@ -39,6 +39,8 @@ def add_plugin_options(parser: argparse.ArgumentParser) -> None:
 
 
 def add_branch_parser(sub: Any) -> None:
+    from ogamus.core.workers import add_backend_arguments
+
     parser: argparse.ArgumentParser = sub.add_parser(
         "branch", help="re-simulate a recorded episode up to a step, then continue it with other plug-ins",
         description="A closed-loop what-if. The recording's episode spec rebuilds its world; the agent runs again "
@@ -57,12 +59,7 @@ def add_branch_parser(sub: Any) -> None:
     parser.add_argument("--out", required=True, type=Path, metavar="NEW.mcap|DIR",
                         help="the branch's recording (a directory when the source is one)")
     parser.add_argument("--all", action="store_true", help="with a directory: also branch successful episodes")
-    where = parser.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, default=None,
-                       help="with a directory: local worker processes (default: one per CPU; 1 runs here)")
-    where.add_argument("--ray", metavar="ADDRESS", default=None,
-                       help="with a directory: run the branches as Ray tasks ('auto', 'ray://host:10001', "
-                            "'local'); needs pip install 'ogamus[ray]'")
+    add_backend_arguments(parser, "branches of a directory", default_workers=None)
     parser.add_argument("--json", action="store_true", help="print the outcome(s) as JSON")
     parser.set_defaults(func=branch_command)
 

@@ -10,6 +10,8 @@ from typing import Any
 
 
 def add_replay_parser(sub: Any) -> None:
+    from ogamus.core.workers import add_backend_arguments
+
     parser: argparse.ArgumentParser = sub.add_parser(
         "replay", help="re-run perception over recordings with other detectors/predictors and diff the beliefs",
         description="Feed recorded observations through the perception pipeline again (the agent's own code), "
@@ -34,12 +36,7 @@ def add_replay_parser(sub: Any) -> None:
     parser.add_argument("--copy-sensors", action="store_true",
                         help="also copy /camera/rgb, /camera/depth and the GT instance mask (output can be replayed)")
     parser.add_argument("--json", action="store_true", help="print the diff (every step) as JSON")
-    where = parser.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, default=1,
-                       help="with a directory: local worker processes (default 1: in this process)")
-    where.add_argument("--ray", metavar="ADDRESS", default=None,
-                       help="with a directory: run the replays as Ray tasks ('auto', 'ray://host:10001', 'local'); "
-                            "needs pip install 'ogamus[ray]'")
+    add_backend_arguments(parser, "replays of a directory")
     parser.add_argument("--on-error", choices=("stop", "skip"), default="stop",
                         help="when a plug-in raises: stop that recording (default) or skip the step, keeping the "
                              "previous belief")

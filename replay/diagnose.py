@@ -84,7 +84,7 @@ from typing import Any
 from ogamus.belief.anchoring import touches_border
 from ogamus.belief.vocabulary import SUPPORT
 from ogamus.core import MANIPULATION, ActionKind, Atom, ConfigError, GTObject, ObjectBelief, OgamusError
-from ogamus.core.workers import Worker, WorkerError, make_backend
+from ogamus.core.workers import Worker, WorkerError, make_backend, run_in_order
 from recorder import topics as T
 from replay.diagnose_facts import IN_VIEW_PIXELS, EpisodeFacts, StepFacts, read_facts
 from replay.diagnose_goal import Literal
@@ -200,19 +200,17 @@ def diagnose_paths(recordings: Sequence[tuple[Path, str]], *, workers: int | Non
         raise ConfigError(f"--workers must be >= 1, got {workers}")
     jobs = [DiagnoseJob(path, name) for path, name in recordings]
     backend = make_backend(None if workers is None else min(workers, max(1, len(jobs))), ray)
-    results: dict[str, EpisodeDiagnosis] = {}
     bar = _progress(len(jobs), progress)
     try:
-        for diagnosis in backend.run(jobs):
-            results[diagnosis.file] = diagnosis
-            if bar is not None:
-                bar.update(1)
+        diagnoses: list[EpisodeDiagnosis] = run_in_order(
+            backend, jobs, lambda job: job.name, lambda diagnosis: diagnosis.file,
+            None if bar is None else lambda _: bar.update(1))
     except WorkerError as exc:
         raise DiagnoseError(f"{exc}; rerun with --workers 1 to see the error") from exc
     finally:
         if bar is not None:
             bar.close()
-    return [results[job.name] for job in jobs]
+    return diagnoses
 
 
 def _progress(total: int, enabled: bool) -> Any:

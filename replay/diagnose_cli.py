@@ -30,6 +30,8 @@ Extension = Callable[[Sequence[Any], Sequence[tuple[Path, str]]], Addendum]  # (
 
 def diagnose_arguments(sub: Any) -> argparse.ArgumentParser:
     """The ``diagnose`` sub-command's parser (its ``func`` is set by whoever registers it)."""
+    from ogamus.core.workers import add_backend_arguments
+
     parser: argparse.ArgumentParser = sub.add_parser(
         "diagnose", help="from recordings alone: each episode's outcome and the one cause of a failure, with evidence",
         description="Read each recording's ground truth, belief, detections, plan, actions and result (no simulator, "
@@ -40,12 +42,7 @@ def diagnose_arguments(sub: Any) -> argparse.ArgumentParser:
     parser.add_argument("source", type=Path, metavar="REC.mcap|DIR", help="a recording, or a directory of them")
     parser.add_argument("--json", action="store_true", help="print the diagnosis as JSON")
     parser.add_argument("--out", type=Path, metavar="report.md", help="also write the report as markdown")
-    where = parser.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, default=1,
-                       help="with a directory: local worker processes (default 1: in this process)")
-    where.add_argument("--ray", metavar="ADDRESS", default=None,
-                       help="with a directory: run as Ray tasks ('auto', 'ray://host:10001', 'local'); needs "
-                            "pip install 'ogamus[ray]'")
+    add_backend_arguments(parser, "recordings of a directory")
     return parser
 
 

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from ogamus.core import ConfigError, OgamusError, RecordingError
-from ogamus.core.workers import Worker, WorkerError, make_backend
+from ogamus.core.workers import Worker, WorkerError, make_backend, run_in_order
 from ogamus.perception.pipeline import PerceptionPipeline
 from recorder import topics as T
 from recorder.reader import EpisodeReader, RecordedMessage
@@ -281,7 +281,6 @@ def replay_directory(source: str | Path, output: str | Path, options: ReplayOpti
     for path in files:
         prepare(path, options)
     jobs = [ReplayJob(path, output / path.relative_to(source), options) for path in files]
-    results: dict[Path, ReplayOutcome] = {}
     backend = make_backend(min(workers, len(jobs)) if workers is not None else None, ray)
     bar = None
     if progress:
@@ -289,16 +288,15 @@ def replay_directory(source: str | Path, output: str | Path, options: ReplayOpti
 
         bar = tqdm(total=len(jobs), desc="replay", unit="episode")
     try:
-        for outcome in backend.run(jobs):
-            results[outcome.source] = outcome
-            if bar is not None:
-                bar.update(1)
+        outcomes: list[ReplayOutcome] = run_in_order(
+            backend, jobs, lambda job: job.source, lambda outcome: outcome.source,
+            None if bar is None else lambda _: bar.update(1))
     except WorkerError as exc:
         raise ReplayError(f"{exc}; rerun with --workers 1 to see the error") from exc
     finally:
         if bar is not None:
             bar.close()
-    return [results[job.source] for job in jobs]
+    return outcomes
 
 
 # --------------------------------------------------------------------------- reports

@@ -16,6 +16,7 @@ as the failure of the whole run.
 
 from __future__ import annotations
 
+import argparse
 import importlib
 import os
 import socket
@@ -284,3 +285,26 @@ def _lock(fd: int) -> None:
         import fcntl
 
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+
+
+def run_in_order(backend: Backend, jobs: Sequence[Work], job_key: Callable[[Any], Any],
+                 outcome_key: Callable[[Any], Any], on_done: Callable[[Any], object] | None = None) -> list[Any]:
+    """Every job's outcome, in the jobs' order (a backend yields them as they finish); ``on_done`` sees each
+    outcome as it arrives (a progress bar's update)."""
+    by_key: dict[Any, Any] = {}
+    for outcome in backend.run(list(jobs)):
+        by_key[outcome_key(outcome)] = outcome
+        if on_done is not None:
+            on_done(outcome)
+    return [by_key[job_key(job)] for job in jobs]
+
+
+def add_backend_arguments(parser: argparse.ArgumentParser, what: str, default_workers: int | None = 1) -> None:
+    """``--workers N | --ray ADDRESS``: where a command over many episodes runs ``what`` (one wording everywhere)."""
+    where = parser.add_mutually_exclusive_group()
+    here = "one per CPU" if default_workers is None else f"{default_workers}"
+    where.add_argument("--workers", type=int, default=default_workers,
+                       help=f"local worker processes for the {what} (default {here}; 1 runs in this process)")
+    where.add_argument("--ray", metavar="ADDRESS", default=None,
+                       help=f"run the {what} as Ray tasks on this cluster ('auto', 'ray://host:10001', or 'local' for "
+                            f"a private local instance); needs pip install 'ogamus[ray]'")

@@ -38,7 +38,7 @@ from ogamus.core.types import (
     Observation,
     StepRecord,
 )
-from ogamus.core.workers import Worker
+from ogamus.core.workers import Worker, run_in_order
 from ogamus.eval.pool import eval_state
 from recorder import topics as T
 from recorder.reader import EpisodeReader
@@ -429,14 +429,18 @@ def branch_many(jobs: Sequence[BranchJob], backend: Any, *, progress: bool = Tru
     """Run ``jobs`` on an eval backend (``make_backend``); outcomes in the jobs' order."""
     from tqdm import tqdm
 
-    by_output: dict[str, dict[str, Any]] = {}
+    counts = {"fixed": 0, "errors": 0}
+
     with tqdm(total=len(jobs), disable=not progress or not jobs, unit="branch", desc="branch", leave=False) as bar:
-        for outcome in backend.run(list(jobs)):
-            by_output[outcome["output"]] = outcome
+        def done(outcome: Mapping[str, Any]) -> None:
+            counts["fixed"] += bool(outcome.get("fixed"))
+            counts["errors"] += "error" in outcome
             bar.update(1)
-            bar.set_postfix(fixed=sum(bool(o.get("fixed")) for o in by_output.values()),
-                            errors=sum("error" in o for o in by_output.values()))
-    return [by_output[job.output] for job in jobs]
+            bar.set_postfix(counts)
+
+        outcomes: list[dict[str, Any]] = run_in_order(backend, jobs, lambda job: job.output,
+                                                      lambda outcome: outcome["output"], done)
+    return outcomes
 
 
 def summarise(outcomes: Sequence[Mapping[str, Any]]) -> dict[str, Any]:

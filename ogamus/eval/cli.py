@@ -14,6 +14,8 @@ def _names(text: str) -> list[str]:
 
 
 def add_eval_parser(sub: Any) -> None:
+    from ogamus.core.workers import add_backend_arguments
+
     parser: argparse.ArgumentParser = sub.add_parser(
         "eval", help="run an evaluation suite (paper, smoke or a suite .json) and write a report",
         description="Runs every row of a suite on every task; resumable (re-running skips finished episodes).",
@@ -25,12 +27,7 @@ def add_eval_parser(sub: Any) -> None:
     parser.add_argument("--max-steps", type=int, default=None, help="replace every episode's step budget")
     parser.add_argument("--rows", type=_names, default=None, metavar="A,B", help="run only these rows")
     parser.add_argument("--tasks", type=_names, default=None, metavar="A,B", help="run only these tasks")
-    where = parser.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, default=None,
-                       help="local worker processes (default: one per CPU; 1 runs in this process)")
-    where.add_argument("--ray", metavar="ADDRESS", default=None,
-                       help="run the episodes as Ray tasks on this cluster ('auto', 'ray://host:10001', or "
-                       "'local' for a private local instance); needs pip install 'ogamus[ray]'")
+    add_backend_arguments(parser, "episodes", default_workers=None)
     parser.add_argument("--record", type=Path, metavar="DIR", default=None,
                         help="also record MCAP files: DIR/<row>/worker-<id>/ per worker")
     parser.add_argument("--out-dir", type=Path, default=None,
