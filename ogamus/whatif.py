@@ -13,6 +13,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from ogamus.core.terminal import progress_wanted
+
 FIRST_DIVERGENCE = "first-divergence"
 
 
@@ -123,7 +125,7 @@ def branch_command(args: argparse.Namespace) -> int:
             raise ConfigError(f"the source {args.source} is a directory: --out must be a directory, got {args.out}")
         sources = [p for p in recordings_under(args.source) if args.all or _failed(p)]
         jobs = branch_jobs(sources, args.source, args.out, args.at, plugins)
-        outcomes = branch_many(jobs, make_backend(args.workers, args.ray), progress=not args.json)
+        outcomes = branch_many(jobs, make_backend(args.workers, args.ray), progress=progress_wanted(args.json))
         summary_path = write_summary(args.out, outcomes)
         if args.json:
             json.dump({"summary": summarise(outcomes), "branches": outcomes}, sys.stdout, indent=2)
@@ -208,7 +210,7 @@ def diagnose_command(args: argparse.Namespace) -> int:
     if args.what_if is None:
         return run(args)
     backend_args = (None if args.ray else args.workers, args.ray)
-    progress = not args.json and sys.stderr.isatty()
+    progress = progress_wanted(args.json)
 
     def extension(diagnoses: Sequence[Any], recordings: Sequence[tuple[Path, str]]) -> Any:
         return what_if(diagnoses, dict((name, path) for path, name in recordings), args.what_if, backend_args,

@@ -8,6 +8,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from ogamus.core.terminal import progress_wanted
+
 
 def add_replay_parser(sub: Any) -> None:
     from ogamus.core.workers import add_backend_arguments
@@ -64,7 +66,7 @@ def replay_command(args: argparse.Namespace) -> int:
         copy_sensors=args.copy_sensors, on_error=args.on_error,
     )
     source: Path = args.source
-    progress = sys.stderr.isatty()
+    progress = progress_wanted(args.json)
     if source.is_dir():
         outcomes = replay_directory(source, args.out, options, workers=None if args.ray else args.workers,
                                     ray=args.ray, progress=progress)

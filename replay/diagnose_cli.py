@@ -13,6 +13,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ogamus.core.terminal import progress_wanted
+
 
 @dataclass(frozen=True)
 class Addendum:
@@ -52,7 +54,7 @@ def diagnose_command(args: argparse.Namespace, extension: Extension | None = Non
 
     source: Path = args.source
     recordings = recordings_in(source)
-    progress = source.is_dir() and not args.json and sys.stderr.isatty()
+    progress = source.is_dir() and progress_wanted(args.json)
     diagnoses = diagnose_paths(recordings, workers=None if args.ray else args.workers, ray=args.ray,
                                progress=progress)
     added = None if extension is None else extension(diagnoses, recordings)

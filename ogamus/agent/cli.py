@@ -8,6 +8,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from ogamus.core.terminal import progress_wanted
+
 DEFAULT_DEMO_TASKS = "test_objnav"  # a shipped task set, by name
 
 
@@ -74,7 +76,7 @@ def run_command(args: argparse.Namespace) -> int:
         predictor=args.predictor, predictor_args=parse_config_args(args.predictor_arg),
         explorer=args.explorer, explorer_args=parse_config_args(args.explorer_arg), epsilon=args.epsilon,
     )
-    report = run_episodes(specs, config, record=args.record, progress=not args.json)
+    report = run_episodes(specs, config, record=args.record, progress=progress_wanted(args.json))
     if args.json:
         json.dump(report.to_dict(), sys.stdout, indent=2)
         print()
@@ -95,7 +97,8 @@ def demo_command(args: argparse.Namespace) -> int:
 
     specs = load_tasks(args.tasks)[args.episode : args.episode + 1]
     record_dir = args.out / "recordings"
-    report = run_episodes(specs, AgentConfig(), record=record_dir, progress=True, resume=False)  # a demo runs anew
+    # a demo runs anew
+    report = run_episodes(specs, AgentConfig(), record=record_dir, progress=progress_wanted(), resume=False)
     print(report.table())
     recording = record_dir / report.files[0] if report.files else None
     print(f"recording:  {recording}")

@@ -8,6 +8,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from ogamus.core.terminal import progress_wanted
+
 
 def _names(text: str) -> list[str]:
     return [t.strip() for t in text.split(",") if t.strip()]
@@ -68,7 +70,7 @@ def eval_command(args: argparse.Namespace) -> int:
                 print(f"  skipped row {skipped.name}: {skipped.reason}")
         return 0
     backend = make_backend(args.workers, args.ray)
-    summary = run_jobs(jobs, backend, out_dir, progress=True, fail_fast=args.fail_fast)
+    summary = run_jobs(jobs, backend, out_dir, progress=progress_wanted(args.json), fail_fast=args.fail_fast)
     report, files = write_report(suite, summary, out_dir, args.out, plots=not args.no_plots)
     if args.json:
         print(json.dumps(report, indent=1))

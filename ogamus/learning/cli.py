@@ -8,6 +8,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from ogamus.core.terminal import progress_wanted
+
 SPLITS = ("train", "val", "test")
 MODEL_KINDS = ("detector", "open", "on", "classifier")
 
@@ -98,7 +100,7 @@ def extract_command(args: argparse.Namespace) -> int:
     from ogamus.core.registry import parse_config_args
     from ogamus.learning.datasets import extract
 
-    card = extract(args.recordings, args.out, split=args.split, every=args.every, progress=not args.json,
+    card = extract(args.recordings, args.out, split=args.split, every=args.every, progress=progress_wanted(args.json),
                    detector=args.detector, detector_args=parse_config_args(args.detector_arg),
                    match_iou=args.match_iou)
     return _print_card(card, args.out, args.json)
@@ -122,7 +124,7 @@ def _print_card(card: Any, out: Path, as_json: bool) -> int:
 def collect_command(args: argparse.Namespace) -> int:
 
     files = collect(args.split, args.episodes, args.out, tasks_dir=args.tasks_dir, max_steps=args.max_steps,
-                    progress=not args.json)
+                    progress=progress_wanted(args.json))
     if args.json:
         print(json.dumps({"split": args.split, "out": str(args.out), "files": files}))
     else:
@@ -135,7 +137,7 @@ def train_command(args: argparse.Namespace) -> int:
 
     batch = args.batch_size or {"detector": 16, "classifier": 128}.get(args.kind, 64)
     config = TrainConfig(epochs=args.epochs, seed=args.seed, batch_size=batch, lr=args.lr, patience=args.patience,
-                         width=args.width, threads=args.threads, progress=not args.json,
+                         width=args.width, threads=args.threads, progress=progress_wanted(args.json),
                          augment=args.augment, save_every_best=args.save_every_best,
                          init=None if args.init is None else str(args.init),
                          operating_precision=args.operating_precision)
@@ -162,7 +164,7 @@ def eval_perception_command(args: argparse.Namespace) -> int:
     with tempfile.TemporaryDirectory(prefix="ogamus-eval-perception-") as tmp:
         if args.recordings is None:
 
-            collect(args.split, args.episodes, Path(tmp), max_steps=args.max_steps, progress=not args.json)
+            collect(args.split, args.episodes, Path(tmp), max_steps=args.max_steps, progress=progress_wanted(args.json))
             files = recording_files([Path(tmp)])
         else:
             files = recording_files(args.recordings)
