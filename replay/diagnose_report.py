@@ -30,6 +30,15 @@ def causes(diagnoses: Sequence[EpisodeDiagnosis]) -> dict[str, int]:
     return {cause: counts.get(cause, 0) for cause in CAUSES}
 
 
+def causes_by_task(diagnoses: Sequence[EpisodeDiagnosis]) -> dict[str, dict[str, int]]:
+    """Per task: episodes, successes, and failures per cause (every cause named)."""
+    out: dict[str, dict[str, int]] = {}
+    for task in sorted({d.task for d in diagnoses if d.error is None}):
+        group = [d for d in diagnoses if d.error is None and d.task == task]
+        out[task] = {"episodes": len(group), "successes": sum(d.success is True for d in group), **causes(group)}
+    return out
+
+
 def summary(diagnoses: Sequence[EpisodeDiagnosis]) -> dict[str, Any]:
     read = [d for d in diagnoses if d.error is None]
     outcomes = Counter(d.outcome for d in read)
@@ -46,7 +55,8 @@ def summary(diagnoses: Sequence[EpisodeDiagnosis]) -> dict[str, Any]:
 
 
 def report_json(diagnoses: Sequence[EpisodeDiagnosis]) -> dict[str, Any]:
-    return {"episodes": [d.to_dict() for d in diagnoses], "causes": causes(diagnoses), "summary": summary(diagnoses)}
+    return {"episodes": [d.to_dict() for d in diagnoses], "causes": causes(diagnoses),
+            "causes_by_task": causes_by_task(diagnoses), "summary": summary(diagnoses)}
 
 
 def worst_first(diagnoses: Sequence[EpisodeDiagnosis]) -> list[EpisodeDiagnosis]:
@@ -154,6 +164,7 @@ def markdown_report(diagnoses: Sequence[EpisodeDiagnosis]) -> str:
              f"diverged from the ground truth in {s['diverged']}.",
              "", "| cause | episodes | meaning |", "|---|---:|---|"]
     lines += [f"| `{c}` | {n} | {WHAT[c]} |" for c, n in causes(diagnoses).items()]
+    lines += ["", *cause_table_markdown(diagnoses)]
     for cause in CAUSES:
         group = worst_first([d for d in diagnoses if d.cause == cause])
         if group:
@@ -169,6 +180,21 @@ def markdown_report(diagnoses: Sequence[EpisodeDiagnosis]) -> str:
                                   *(str(d.step_split.get(k, 0)) for k in STEP_KINDS), str(d.wasted_steps),
                                   "-" if d.first_divergence_step is None else str(d.first_divergence_step)))
     return "\n".join(lines) + "\n"
+
+
+def cause_table_markdown(diagnoses: Sequence[EpisodeDiagnosis]) -> list[str]:
+    """Tasks as rows, causes as columns: where each task's failures come from."""
+    by_task = causes_by_task(diagnoses)
+    used = [c for c in CAUSES if any(row[c] for row in by_task.values())]
+    lines = ["| task | episodes | successes | " + " | ".join(f"`{c}`" for c in used) + " |",
+             "|---|---:|---:|" + "---:|" * len(used)]
+    for task, row in by_task.items():
+        lines.append(f"| {task} | {row['episodes']} | {row['successes']} | " + " | ".join(str(row[c]) for c in used)
+                     + " |")
+    total = {k: sum(row[k] for row in by_task.values()) for k in ("episodes", "successes", *used)}
+    lines.append(f"| all | {total['episodes']} | {total['successes']} | " + " | ".join(str(total[c]) for c in used)
+                 + " |")
+    return lines
 
 
 def _md_table(header: Sequence[str], items: Sequence[EpisodeDiagnosis],

@@ -191,6 +191,9 @@ def test_the_json_has_one_entry_per_episode_and_a_count_per_cause(folder: Path,
     causes = report["causes"]
     assert isinstance(causes, dict) and set(causes) == set(CAUSES)
     assert sum(causes.values()) == 4 and causes["planning"] == causes["navigation"] == 1
+    by_task = report["causes_by_task"]  # open: success, blind, planner, stuck; objnav: eager
+    assert by_task["open"]["episodes"] == 4 and by_task["open"]["successes"] == 1
+    assert by_task["objnav"]["predicate_error"] == 1 and sum(by_task["objnav"][c] for c in CAUSES) == 1
 
 
 def test_two_workers_give_what_one_gives(folder: Path, capsys: pytest.CaptureFixture[str]) -> None:
