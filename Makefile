@@ -28,7 +28,7 @@ test: $(STAMP)
 test-fast: $(STAMP)
 	$(BIN)/ruff check ogamus recorder replay tests
 	$(BIN)/mypy ogamus recorder replay
-	$(BIN)/pytest -m "not slow"
+	$(BIN)/pytest -m "not slow" -n 2 --dist loadfile
 
 # build the wheel, install it into a fresh venv outside the checkout, run demo / run / eval from an empty folder
 wheel-check: $(STAMP)
