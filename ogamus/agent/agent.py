@@ -15,6 +15,7 @@ import time
 from collections import Counter, deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from enum import StrEnum
 from typing import Any, ClassVar
 
 import numpy as np
@@ -146,13 +147,33 @@ class AgentOutcome:
     stage_seconds: Mapping[str, float] = field(default_factory=dict)  # wall time per stage, for benchmarks
 
 
+class RoutineKind(StrEnum):
+    """What a routine does in the world."""
+
+    NAVIGATE = "navigate"  # go to a goal region (an object's, a frontier's)
+    PRIMITIVE = "primitive"  # a manipulation, after navigating and facing the object
+    LOOK_AROUND = "look_around"  # turn in place to see more
+    STOP = "stop"
+
+
+class ExecutiveStatus(StrEnum):
+    """The executive's plan status as recorded in ``/plan``: the planner's answer, or why there is none."""
+
+    NONE = "none"  # not planned yet
+    EXPLORING = "exploring"  # goal objects missing (or something to set down first): no planner call
+    SOLVED = PlanStatus.SOLVED.value
+    UNSOLVABLE = PlanStatus.UNSOLVABLE.value
+    TIMEOUT = PlanStatus.TIMEOUT.value
+    ERROR = PlanStatus.ERROR.value
+
+
 @dataclass
 class _Routine:
     """Low-level work for one abstract action (or an exploration goal)."""
 
     label: str
     step: PlanStep | None  # None for exploration
-    kind: str  # "navigate", "primitive", "look_around", "stop"
+    kind: RoutineKind
     goal: NavigationGoal | None = None
     target_id: str | None = None
     queue: deque[Action] = field(default_factory=deque)
@@ -272,7 +293,7 @@ class _Episode:
         self.rng = np.random.default_rng([self.config.seed, _stable_hash(spec.episode)])
         self.cache = PlanCache()
         self.plan: list[PlanStep] = []
-        self.plan_status = "none"
+        self.plan_status = ExecutiveStatus.NONE
         self.plan_message = ""
         self.planner_calls = 0
         self.routine: _Routine | None = None
@@ -496,7 +517,7 @@ class _Episode:
             if self.routine is None:  # given up inside: the plan is gone, replan next time round
                 continue
             finished, self.routine = current, None
-            if finished.kind == "navigate" and finished.target_id is not None and finished.step is not None:
+            if finished.kind is RoutineKind.NAVIGATE and finished.target_id is not None and finished.step is not None:
                 self._arrived(finished.target_id, belief)
                 self.approach_ended = (finished.target_id, belief.step)
             if finished.step is not None:
@@ -510,7 +531,7 @@ class _Episode:
         return Action(ActionKind.ROTATE_LEFT), self._record("idle: turning to look around", replanned)
 
     def _record(self, subgoal: str, replanned: bool) -> PlanRecord:
-        return PlanRecord(self.plan_status, tuple(str(s) for s in self.plan), self.planner_calls, replanned,
+        return PlanRecord(str(self.plan_status), tuple(str(s) for s in self.plan), self.planner_calls, replanned,
                           self.plan_message, subgoal)
 
     def _planning_view(self, belief: Belief) -> tuple[dict[str, str], set[Atom]]:
@@ -522,10 +543,12 @@ class _Episode:
         objects, state = self._planning_view(belief)
         self.need_plan = False
         if belief.holding is not None and self.failed_objects[belief.holding] >= 2:
-            self.plan, self.plan_status, self.plan_message = [], "exploring", f"setting down {belief.holding} first"
+            self.plan, self.plan_status = [], ExecutiveStatus.EXPLORING
+            self.plan_message = f"setting down {belief.holding} first"
             return False
         if not objects or not self._types_present(objects):
-            self.plan, self.plan_status, self.plan_message = [], "exploring", "goal objects not found yet"
+            self.plan, self.plan_status = [], ExecutiveStatus.EXPLORING
+            self.plan_message = "goal objects not found yet"
             return False
         problem = build_problem(self.domain, objects, state, self.goal)
         before = self.cache.misses
@@ -536,7 +559,7 @@ class _Episode:
                               f"{belief.step}, expected a PlanResult")
         if self.cache.misses != before:
             self.planner_calls += 1
-        self.plan_status = result.status.value
+        self.plan_status = ExecutiveStatus(result.status.value)
         self.plan_message = result.message
         solved = result.status is PlanStatus.SOLVED
         self.plan = [s for s in result.plan if s.name != "stop"] if solved else []
@@ -567,10 +590,10 @@ class _Episode:
             if inspect is not None:
                 return inspect
         if goal is None:
-            return _Routine("explore: look around", None, "look_around",
+            return _Routine("explore: look around", None, RoutineKind.LOOK_AROUND,
                             queue=deque(self._look_around(observation)))
         label = f"explore: go to ({goal.x:.2f}, {goal.y:.2f})"
-        return _Routine(label, None, "navigate", goal=goal)
+        return _Routine(label, None, RoutineKind.NAVIGATE, goal=goal)
 
     def _set_down(self, belief: Belief, observation: Observation) -> _Routine | None:
         """Put a carried object we gave up on onto the nearest free-standing receptacle, freeing the hand."""
@@ -632,14 +655,14 @@ class _Episode:
         name = step.name
         label = str(step)
         if name == "stop":
-            return _Routine(label, step, "stop")
+            return _Routine(label, step, RoutineKind.STOP)
         target_id = step.args[-1] if step.args else None
         try:
             target = belief.object(target_id) if target_id else None
         except KeyError:
             target = None
         if target is None:
-            return _Routine(label, step, "primitive")  # nothing to do in the world: effects are symbolic
+            return _Routine(label, step, RoutineKind.PRIMITIVE)  # nothing to do in the world: effects are symbolic
         radius = _approach_radius(target, self.camera_height, self.config.approach_distance, exploring)
         goal = NavigationGoal(target.position[0], target.position[1], radius, face=target.position)
         # after a failure, try from another side: what hid the object or kept it out of reach may not there
@@ -659,10 +682,11 @@ class _Episode:
             near = {Atom("close_to", (target.id,)), Atom("viewing", (target.id,))}
             there = (primitive in (ActionKind.OPEN, ActionKind.CLOSE) and viewpoint is None
                      and self.approach_ended == (target.id, belief.step) and near <= belief.state)
-            return _Routine(label, step, "primitive", goal=goal, target_id=target.id,
+            return _Routine(label, step, RoutineKind.PRIMITIVE, goal=goal, target_id=target.id,
                             primitive=Action(primitive, target.position, target.id),  # aimed when used
                             viewpoint=viewpoint is not None, faced=there)
-        return _Routine(label, step, "navigate", goal=goal, target_id=target.id, viewpoint=viewpoint is not None)
+        return _Routine(label, step, RoutineKind.NAVIGATE, goal=goal, target_id=target.id,
+                        viewpoint=viewpoint is not None)
 
     def _other_viewpoint(self, target: ObjectBelief) -> tuple[float, float] | None:
         """A free, mapped standing point near ``target``, seen from a bearing at least 60 degrees away from
@@ -688,9 +712,9 @@ class _Episode:
 
     def _routine_action(self, routine: _Routine, belief: Belief, observation: Observation) -> Action | None:
         pose = observation.pose
-        if routine.kind == "stop":
+        if routine.kind is RoutineKind.STOP:
             return Action(ActionKind.STOP)
-        if routine.kind == "look_around":
+        if routine.kind is RoutineKind.LOOK_AROUND:
             return routine.queue.popleft() if routine.queue else None
         if routine.target_id is not None:
             try:  # follow the latest estimate of the object
