@@ -184,7 +184,7 @@ def render_markdown(report: Mapping[str, Any], plots: Sequence[str] = ()) -> str
         out += [suite["description"], ""]
     settings = suite["settings"]
     out += [
-        f"Suite file `{suite['path']}`; episodes per task: {settings['episodes'] or 'all'}; "
+        f"Suite file `{_shown_path(suite['path'])}`; episodes per task: {settings['episodes'] or 'all'}; "
         f"max_steps: {settings['max_steps'] or 'as in the task files'}. Written {report['created']} by "
         f"ogamus {report['code_version']}.",
         "",
@@ -253,7 +253,7 @@ def _task_section(task: Mapping[str, Any]) -> list[str]:
         columns.insert(1, ROBOTHOR_COLUMN)
     steps = ", ".join(str(s) for s in task["max_steps"]) or "—"
     out = [f"## Task `{task['task']}`", "",
-           f"`{task['file']}`: {task['episodes']} episodes, max_steps {steps}.", ""]
+           f"`{_shown_path(task['file'])}`: {task['episodes']} episodes, max_steps {steps}.", ""]
     lines: list[list[str]] = []
     matched: set[int] = set()
     for row in task["rows"]:
@@ -439,3 +439,15 @@ def write_report(
     relative = [os.path.relpath(p.resolve(), md_path.parent.resolve()) for p in images]
     md_path.write_text(render_markdown(report, relative), encoding="utf-8")
     return report, ReportFiles(json_path, md_path, tuple(images))
+
+
+def _shown_path(path: str) -> str:
+    """A shipped file by its place in the data (``suites/paper.json``), another one as given: a report is read
+    on other machines than the one that wrote it."""
+    from ogamus.core.data import SUITES, shipped
+
+    root = shipped(SUITES).resolve().parent
+    try:
+        return Path(path).resolve().relative_to(root).as_posix()
+    except ValueError:
+        return path
