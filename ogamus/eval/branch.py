@@ -376,7 +376,11 @@ class BranchJob:
     modules: tuple[str, ...] = DEFAULT_PLUGIN_MODULES
 
     def run_in(self, worker: Worker) -> dict[str, Any]:
-        """The branch's ``BranchOutcome.to_dict()``, or ``{"source", "output", "at", "error"}``."""
+        """The branch's ``BranchOutcome.to_dict()``, or ``{"source", "output", "at", "error"}``; ``source`` and
+        ``output`` as the job names them (so they key the outcome), whatever the paths resolve to."""
+        return {**self._run(worker), "source": self.source, "output": self.output}
+
+    def _run(self, worker: Worker) -> dict[str, Any]:
         state = eval_state(worker)
         try:
             state.import_plugins(self.modules)

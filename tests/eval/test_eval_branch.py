@@ -152,10 +152,12 @@ def test_the_branch_may_not_overwrite_its_source(source: Path) -> None:
         branch_recording(source, source, 1)
 
 
-def test_many_branches_on_a_backend_resume_and_summarise(source: Path, tmp_path: Path) -> None:
-    jobs = [BranchJob(str(source), str(tmp_path / f"b{at}.mcap"), at, BranchPlugins(detector="noisy-gt"),
-                      modules=()) for at in (2, 4)]
-    jobs.append(BranchJob(str(source), str(tmp_path / "late.mcap"), 10_000, modules=()))
+def test_many_branches_on_a_backend_resume_and_summarise(source: Path, tmp_path: Path,
+                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)  # outputs named relative to the working directory, as a user types them
+    jobs = [BranchJob(str(source), f"out/b{at}.mcap", at, BranchPlugins(detector="noisy-gt"), modules=())
+            for at in (2, 4)]
+    jobs.append(BranchJob(str(source), "out/late.mcap", 10_000, modules=()))
     first = branch_many(jobs, InProcess(), progress=False)
     assert [o["at"] for o in first] == [2, 4, 10_000]
     assert "error" in first[2] and "cannot branch at step 10000" in first[2]["error"]
