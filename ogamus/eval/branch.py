@@ -40,6 +40,7 @@ from ogamus.core.types import (
 )
 from ogamus.core.workers import Worker, run_in_order
 from ogamus.eval.pool import eval_state
+from ogamus.eval.runner import run_episode
 from recorder import topics as T
 from recorder.reader import EpisodeReader
 from recorder.writer import EpisodeWriter
@@ -300,8 +301,6 @@ def branch_recording(source: str | Path, output: str | Path, at: int, plugins: B
 
     ``env`` is a ``HouseholdEnv`` to reuse (a worker keeps one across branches); one is made and closed
     here otherwise."""
-    from ogamus.eval.runner import run_episode
-
     path = Path(source).resolve()
     out = Path(output).resolve()
     if out.resolve() == path.resolve():
@@ -318,12 +317,12 @@ def branch_recording(source: str | Path, output: str | Path, at: int, plugins: B
         from ogamus.sim import HouseholdEnv, SimConfig
 
         with HouseholdEnv(SimConfig()) as own:
-            return _branch(reader, info, base, config, out, at, plugins, own, run_episode)
-    return _branch(reader, info, base, config, out, at, plugins, env, run_episode)
+            return _branch(reader, info, base, config, out, at, plugins, own)
+    return _branch(reader, info, base, config, out, at, plugins, env)
 
 
 def _branch(reader: EpisodeReader, info: EpisodeInfo, base: AgentConfig, config: AgentConfig, out: Path, at: int,
-            plugins: BranchPlugins, env: Any, run_episode: Any) -> BranchOutcome:
+            plugins: BranchPlugins, env: Any) -> BranchOutcome:
     simulator = str(getattr(env, "description", ""))
     if info.simulator and simulator and info.simulator != simulator:
         raise BranchError(f"{reader.path}: recorded with {info.simulator!r}, this is {simulator!r}; a branch needs "
