@@ -202,3 +202,16 @@ def test_branches_on_two_workers_equal_those_in_process(source: Path, tmp_path: 
     pooled = branch_many(jobs("two"), LocalPool(2), progress=False)
     assert [o["result"] for o in alone] == [o["result"] for o in pooled]
     assert [_actions(Path(o["output"])) for o in alone] == [_actions(Path(o["output"])) for o in pooled]
+
+
+def test_a_recording_without_an_episode_spec_is_refused(source: Path, tmp_path: Path,
+                                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    from ogamus.core.errors import RecordingError
+
+    def no_spec(self: EpisodeReader) -> None:
+        raise RecordingError(f"{self.path}: no 'ogamus.episode' metadata record")
+
+    monkeypatch.setattr(EpisodeReader, "info", property(no_spec))
+    with pytest.raises(BranchError, match="no episode spec to rebuild the world from"):
+        branch_recording(source, tmp_path / "b.mcap", 1)
+    assert not (tmp_path / "b.mcap").exists()
