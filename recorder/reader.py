@@ -220,8 +220,8 @@ class RecordedObservation(Observation):
     """An ``Observation`` read from a recording. ``rgb`` decodes its JPEG on first access, then stays.
 
     Still a frozen dataclass instance (``dataclasses.fields``, ``replace`` and pickling work; ``replace``
-    decodes the image). ``rgb_loaded`` says whether the decode has happened; ``rgb_jpeg`` (also ``jpeg``)
-    holds the JPEG as recorded (None when that topic was not read), so re-recording keeps the same bytes.
+    decodes the image). ``rgb_loaded`` says whether the decode has happened; ``rgb_jpeg`` holds the JPEG as
+    recorded (None when that topic was not read), so re-recording keeps the same bytes.
     """
 
     @classmethod
@@ -254,10 +254,6 @@ class RecordedObservation(Observation):
     @property
     def rgb_loaded(self) -> bool:
         return "rgb" in self.__dict__
-
-    @property
-    def jpeg(self) -> bytes | None:
-        return self.rgb_jpeg
 
 
 # --------------------------------------------------------------------------- metadata parsing

@@ -237,7 +237,7 @@ class _Logger:
             rec.log("world/camera", rr.Pinhole(image_from_camera=k.matrix(), resolution=[k.width, k.height],
                                                camera_xyz=rr.ViewCoordinates.RDF, image_plane_distance=0.4))
             self.intrinsics = k
-        jpeg = getattr(obs, "jpeg", None)
+        jpeg = obs.rgb_jpeg
         if jpeg:
             rec.log("world/camera/rgb", rr.EncodedImage(contents=jpeg, media_type="image/jpeg"))
         elif obs.rgb.size:

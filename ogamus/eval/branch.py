@@ -403,17 +403,17 @@ def finished_branch(source: Path, output: Path, at: int, plugins: BranchPlugins)
     if not output.is_file():
         return None
     try:
-        reader = EpisodeReader(output)
+        reader, original = EpisodeReader(output), EpisodeReader(source)
         record = branch_record(reader)
         result = reader.result
-        wanted = plugins.apply(recorded_agent_config(EpisodeReader(source).info.config, source)).to_dict()
+        wanted = plugins.apply(recorded_agent_config(original.info.config, source)).to_dict()
     except (RecordingError, BranchError):
         return None
     if (record is None or result is None or reader.status != T.STATUS_FINISHED
             or record.get("source") != str(source) or record.get("at") != at or record.get("config") != wanted):
         return None
     source_result = record.get("source_result")
-    logged = [r.action for r in EpisodeReader(source).steps(topics=[T.TOPIC_ACTION])]
+    logged = [r.action for r in original.steps(topics=[T.TOPIC_ACTION])]
     actions = [r.action for r in reader.steps(topics=[T.TOPIC_ACTION])]
     diverged = _first_difference(actions, logged)
     return BranchOutcome(source=source, output=output, at=at, result=result,

@@ -181,7 +181,7 @@ def test_rgb_decodes_lazily(recording: Path, episode: Episode) -> None:
     obs = record.observation
     assert isinstance(obs, RecordedObservation)
     assert not obs.rgb_loaded
-    assert obs.jpeg is not None and obs.jpeg[:2] == b"\xff\xd8"
+    assert obs.rgb_jpeg is not None and obs.rgb_jpeg[:2] == b"\xff\xd8"
     assert obs.rgb.shape == episode.records[2].observation.rgb.shape
     assert obs.rgb_loaded
     assert dataclasses.is_dataclass(obs) and {f.name for f in dataclasses.fields(obs)} >= {"rgb", "depth"}
