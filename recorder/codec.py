@@ -385,26 +385,90 @@ def _scene(ns: int, entities: list[SceneEntity]) -> bytes:
     return bytes(msg.SerializeToString())
 
 
-def encode_scene_belief(belief: Belief, ns: int) -> bytes:
-    """``/scene/belief``: every believed object as a cube of its estimated extent in its class colour, with its
-    symbol as a label (opaque when seen at this step)."""
-    entities = []
+def _varint(value: int) -> bytes:
+    out = bytearray()
+    while True:
+        low, value = value & 0x7F, value >> 7
+        if value:
+            out.append(low | 0x80)
+        else:
+            out.append(low)
+            return bytes(out)
+
+
+_ENTITIES_TAG = _varint(SceneUpdate.DESCRIPTOR.fields_by_name["entities"].number << 3 | 2)  # length-delimited
+_EntityKey = tuple[str, tuple[float, ...], tuple[float, ...], tuple[float, float, float, float], str, float,
+                   tuple[tuple[str, str], ...]]
+
+
+class SceneEntities:
+    """Builds ``SceneUpdate`` bytes from entities serialised once per content, not once per step.
+
+    A believed or true object's cube and label rarely change between steps, but building its protobuf
+    message was most of a recorded step's encoding. Protobuf parses a message's fields in any order and
+    merges repeated occurrences, so an entity is its cached timeless bytes followed by this step's
+    ``timestamp`` field, and a SceneUpdate is its deletion followed by each entity as a length-delimited
+    ``entities`` field: decoding gives the very messages ``_scene`` and ``_box_entity`` build."""
+
+    LIMIT = 8192  # cached entities; a long episode's objects move, old contents are dropped wholesale
+
+    def __init__(self) -> None:
+        self._timeless: dict[_EntityKey, bytes] = {}
+
+    def scene(self, ns: int, boxes: list[_EntityKey]) -> bytes:
+        update = SceneUpdate()
+        deletion = update.deletions.add()
+        _stamp(deletion, ns)
+        deletion.type = SceneEntityDeletion.ALL
+        stamp = SceneEntity()
+        _stamp(stamp, ns)
+        timestamp = stamp.SerializeToString()
+        parts = [update.SerializeToString()]
+        if len(self._timeless) > self.LIMIT:
+            self._timeless.clear()
+        for key in boxes:
+            timeless = self._timeless.get(key)
+            if timeless is None:
+                entity_id, lo, hi, rgba, label, font_size, metadata = key
+                entity = _box_entity(entity_id, 0, lo, hi, Color(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3]),  # type: ignore[arg-type]
+                                     label, font_size, dict(metadata))
+                entity.ClearField("timestamp")
+                timeless = self._timeless[key] = entity.SerializeToString()
+            body = timeless + timestamp
+            parts.append(_ENTITIES_TAG + _varint(len(body)) + body)
+        return b"".join(parts)
+
+
+def _belief_boxes(belief: Belief) -> list[_EntityKey]:
+    boxes: list[_EntityKey] = []
     for o in belief.objects:
         if o.bounds is not None:
             lo, hi = o.bounds
         else:
             lo = tuple(p - s / 2 for p, s in zip(o.position, o.size, strict=True))  # type: ignore[assignment]
             hi = tuple(p + s / 2 for p, s in zip(o.position, o.size, strict=True))  # type: ignore[assignment]
-        entities.append(_box_entity(o.id, ns, lo, hi, _rgba(class_colour(o.cls), 0.75 if o.seen_now else 0.4),
-                                    o.id, 13.0, {"class": o.cls, "sightings": str(o.sightings),
-                                                 "score": f"{o.score:.3f}"}))
-    return _scene(ns, entities)
+        r, g, b = class_colour(o.cls)
+        rgba = (r / 255, g / 255, b / 255, 0.75 if o.seen_now else 0.4)
+        boxes.append((o.id, tuple(lo), tuple(hi), rgba, o.id, 13.0,
+                      (("class", o.cls), ("sightings", str(o.sightings)), ("score", f"{o.score:.3f}"))))
+    return boxes
 
 
-def encode_scene_truth(objects: tuple[GTObject, ...], ns: int) -> bytes:
+def _truth_boxes(objects: tuple[GTObject, ...]) -> list[_EntityKey]:
+    grey = (_GT_COLOUR.r, _GT_COLOUR.g, _GT_COLOUR.b, _GT_COLOUR.a)
+    return [(f"gt/{o.id}", tuple(o.aabb_min), tuple(o.aabb_max), grey, o.id, 10.0, (("type", o.type),))
+            for o in objects]
+
+
+def encode_scene_belief(belief: Belief, ns: int, entities: SceneEntities | None = None) -> bytes:
+    """``/scene/belief``: every believed object as a cube of its estimated extent in its class colour, with its
+    symbol as a label (opaque when seen at this step). ``entities``: a cache kept across a recording's steps."""
+    return (entities or SceneEntities()).scene(ns, _belief_boxes(belief))
+
+
+def encode_scene_truth(objects: tuple[GTObject, ...], ns: int, entities: SceneEntities | None = None) -> bytes:
     """``/scene/ground_truth``: every true object as a faint grey cube with its id."""
-    return _scene(ns, [_box_entity(f"gt/{o.id}", ns, o.aabb_min, o.aabb_max, _GT_COLOUR, o.id, 10.0,
-                                   {"type": o.type}) for o in objects])
+    return (entities or SceneEntities()).scene(ns, _truth_boxes(objects))
 
 
 # --------------------------------------------------------------------------- JSON payloads

@@ -154,6 +154,10 @@ class EpisodeRecorder:
             raise RecordingError(f"on_step (step {record.step}) without an open episode: call on_episode_start first")
         self._writer.write_step(record)
 
+    def sync(self) -> None:
+        """Return once every step given to ``on_step`` is in the file (steps are written beside the caller)."""
+        self._require_episode("sync").sync()
+
     def on_episode_end(self, result: EpisodeResult) -> None:
         writer = self._require_episode("on_episode_end")
         self._writer = None

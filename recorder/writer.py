@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from functools import cache
 from pathlib import Path
 from types import TracebackType
@@ -141,6 +142,7 @@ class StepEncoder:
         self.record_ground_truth = record_ground_truth
         self.calibration: Intrinsics | None = None  # last written, updated by the caller once written
         self.truth_boxes: tuple[tuple[str, str, Vec3, Vec3], ...] | None = None  # last /scene/ground_truth, likewise
+        self.entities = codec.SceneEntities()  # the scene topics' objects, serialised once per content
 
     def encode(self, record: StepRecord) -> list[tuple[str, bytes]]:
         ns = codec.time_ns(record.time)
@@ -162,7 +164,7 @@ class StepEncoder:
         out.append(_json(T.TOPIC_DETECTIONS, {"step": step, "detections": [d.to_dict() for d in record.detections]}))
         out.append((T.TOPIC_ANNOTATIONS, codec.encode_annotations(record.detections, ns)))
         out.append(_json(T.TOPIC_BELIEF, {"step": step, "belief": record.belief.to_dict()}))
-        out.append((T.TOPIC_SCENE_BELIEF, codec.encode_scene_belief(record.belief, ns)))
+        out.append((T.TOPIC_SCENE_BELIEF, codec.encode_scene_belief(record.belief, ns, self.entities)))
         if record.grid is not None:
             out.append((T.TOPIC_GRID, codec.encode_grid(record.grid, ns)))
         if record.plan is not None:
@@ -178,7 +180,7 @@ class StepEncoder:
             out.append(_json(T.TOPIC_GT_ATOMS, {"step": step, "atoms": sorted(str(a) for a in truth.atoms)}))
             out.append((T.TOPIC_GT_MASK, codec.encode_mask(truth.instance_mask, ns)))
             if truth_boxes(truth.objects) != self.truth_boxes:
-                out.append((T.TOPIC_SCENE_GT, codec.encode_scene_truth(truth.objects, ns)))
+                out.append((T.TOPIC_SCENE_GT, codec.encode_scene_truth(truth.objects, ns, self.entities)))
         out.append(_json(T.TOPIC_ACTION, codec.action_payload(record)))
         return out
 
@@ -196,10 +198,11 @@ class EpisodeWriter:
     """Writes one episode to ``path``; a context manager.
 
     ``open()`` (or entering the ``with``) creates the file and writes the episode metadata;
-    ``write_step`` adds and flushes one step; ``finish(result)`` writes the result, the step index,
-    the summary and the footer; ``abort(reason)`` does the same with an aborted result. Leaving the
-    ``with`` on an exception aborts, leaving it normally without ``finish`` closes the file with no
-    result (status ``incomplete``).
+    ``write_step`` checks and encodes one step and hands it to the writer's thread, which adds and flushes
+    it while the caller goes on (one step in flight at most: a kill loses no more than that step; ``sync``
+    waits for it); ``finish(result)`` writes the result, the step index, the summary and the footer;
+    ``abort(reason)`` does the same with an aborted result. Leaving the ``with`` on an exception aborts,
+    leaving it normally without ``finish`` closes the file with no result (status ``incomplete``).
     """
 
     def __init__(self, path: str | os.PathLike[str], info: EpisodeInfo, *,
@@ -219,6 +222,9 @@ class EpisodeWriter:
         self._sink: McapSink | None = None
         self._index: list[tuple[int, int]] = []  # (step, log_time) of every step written
         self._last_time = 0
+        # compression and writing run beside the caller (zstd and the file write release the GIL)
+        self._thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="ogamus-recorder")
+        self._pending: Future[None] | None = None
         self.status = "new"  # new -> running -> finished | aborted | incomplete
 
     # ------------------------------------------------------------------ lifecycle
@@ -272,15 +278,36 @@ class EpisodeWriter:
             raise RecordingError(f"simulation time must not go back: step {record.step} at {record.time} s comes "
                                  f"after {self._last_time / 1e9} s")
         messages = self._encoder.encode(record)  # everything that can fail on bad data fails here
-        for topic, data in messages:
-            sink.add(sink.channel(topic, *topic_schema(topic)), ns, data, record.step)
-        sink.end_step()
+        self._drain()  # at most one step in flight: a kill loses no more than that one
+        self._pending = self._thread.submit(self._commit, sink, messages, ns, record.step)
         self._encoder.calibration = record.observation.intrinsics
         truth = record.observation.ground_truth
         if truth is not None and self._encoder.record_ground_truth:
             self._encoder.truth_boxes = truth_boxes(truth.objects)
         self._index.append((record.step, ns))
         self._last_time = ns
+
+    def sync(self) -> None:
+        """Return once every step handed to ``write_step`` is in the file (flushed), or raise its error."""
+        self._require_open("sync")
+        self._drain()
+
+    @staticmethod
+    def _commit(sink: McapSink, messages: list[tuple[str, bytes]], ns: int, step: int) -> None:
+        """On the writer thread: add one encoded step and flush it (compression and the file write)."""
+        for topic, data in messages:
+            sink.add(sink.channel(topic, *topic_schema(topic)), ns, data, step)
+        sink.end_step()
+
+    def _drain(self) -> None:
+        """Wait for the step in flight; its error, if the writer thread hit one, is raised here."""
+        pending, self._pending = self._pending, None
+        if pending is not None:
+            try:
+                pending.result()
+            except Exception as exc:
+                raise RecordingError(f"{self.path}: writing step {self._index[-1][0]} failed: "
+                                     f"{describe_exception(exc)}") from exc
 
     def finish(self, result: EpisodeResult | None = None) -> None:
         """Write ``result`` (if any), the step index, summary and footer, and close the file."""
@@ -307,6 +334,13 @@ class EpisodeWriter:
         if sink is None or stream is None:  # pragma: no cover - guarded by _require_open
             raise RecordingError(f"{self.path}: not open")
         self.status = status
+        try:
+            self._drain()
+        finally:
+            self._thread.shutdown(wait=True)
+            self._finish_file(sink, stream, result)
+
+    def _finish_file(self, sink: McapSink, stream: IO[bytes], result: dict[str, str] | None) -> None:
         try:
             if result is not None:
                 sink.metadata(T.METADATA_RESULT, result)

@@ -69,6 +69,7 @@ class ReplayWriter:
         self._file: IO[bytes] | None = None
         self._sink: McapSink | None = None
         self._index: list[tuple[int, int]] = []
+        self._entities = codec.SceneEntities()
 
     @property
     def steps_written(self) -> int:
@@ -144,7 +145,7 @@ class ReplayWriter:
             T.TOPIC_ANNOTATIONS: codec.encode_annotations(record.detections, ns),
             T.TOPIC_BELIEF: codec.dump_json({"step": step, "belief": record.belief.to_dict()},
                                             f"step {step} {T.TOPIC_BELIEF}").encode(),
-            T.TOPIC_SCENE_BELIEF: codec.encode_scene_belief(record.belief, ns),
+            T.TOPIC_SCENE_BELIEF: codec.encode_scene_belief(record.belief, ns, self._entities),
         }
         for topic in T.STEP_TOPIC_ORDER:
             if topic in new:

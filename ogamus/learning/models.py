@@ -8,7 +8,7 @@ rebuilds exactly the trained shape.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import torch
 from torch import nn
@@ -127,10 +127,42 @@ class BoxClassifier(nn.Module):
 
 MODELS: dict[str, type[nn.Module]] = {"open": OpenClassifier, "on": RelationMLP, "detector": CenterNetDetector,
                                       "classifier": BoxClassifier}
+# each model's tensors indexed by class (the box classifier's last row, after the classes, is background)
+CLASS_ROWS: dict[str, tuple[str, ...]] = {"open": ("cls.weight",), "on": ("item.weight", "receptacle.weight"),
+                                          "detector": ("heatmap.1.weight", "heatmap.1.bias"),
+                                          "classifier": ("head.3.weight", "head.3.bias")}
 
 
 def build(kind: str, arch: dict[str, Any]) -> nn.Module:
     return MODELS[kind](**arch)
+
+
+def widened(kind: str, model: nn.Module, known: tuple[str, ...], classes: tuple[str, ...]) -> nn.Module:
+    """``model`` (trained for the classes ``known``) grown to ``classes``: every weight is kept, each known
+    class's rows of the class-indexed tensors move to its place in ``classes`` (rows after the classes, the
+    box classifier's background, stay last), and a class ``model`` never saw starts from a fresh model's
+    rows, so fine-tuning after the catalog grew starts from what the old weights learned."""
+    if unknown := sorted(set(known) - set(classes)):
+        raise ValueError(f"cannot widen to a class list that drops {unknown}")
+    arch = dict(cast("dict[str, Any]", model.arch))
+    arch["num_classes"] = len(classes)
+    grown = build(kind, arch)
+    state = grown.state_dict()
+    old = model.state_dict()
+    rows = CLASS_ROWS[kind]
+    for key, value in old.items():
+        if key not in rows:
+            state[key] = value.clone()
+            continue
+        target = state[key].clone()
+        for i, name in enumerate(known):
+            target[classes.index(name)] = value[i]
+        extra = value.shape[0] - len(known)
+        if extra:
+            target[len(classes):] = value[len(known):]
+        state[key] = target
+    grown.load_state_dict(state)
+    return grown
 
 
 @torch.no_grad()

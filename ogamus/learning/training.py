@@ -41,6 +41,7 @@ from ogamus.learning.models import (
     detect_batch,
     same_class_suppressed,
     second_stage,
+    widened,
 )
 from ogamus.learning.plugins import default_weights
 from ogamus.perception.metrics import RankedHits
@@ -98,7 +99,10 @@ def _initial_model(kind: str, config: TrainConfig, fresh: Callable[[], nn.Module
     """A new model, or the one stored at ``config.init`` (fine-tuning); the flag says which."""
     if config.init is None:
         return fresh(), False
-    model, _ = load_checkpoint(config.init, kind, exact=True)  # its indices must be today's classes
+    model, meta = load_checkpoint(config.init, kind)
+    known = tuple(meta["classes"])
+    if known != CLASSES:  # weights from before the catalog grew: grow them, keep what they learned
+        model = widened(kind, model, known, CLASSES)
     return model, True
 
 

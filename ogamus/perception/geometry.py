@@ -108,19 +108,26 @@ def localize(
 ) -> Localization | None:
     """Map-frame position and extent of whatever ``box`` shows; None when its centre has no valid depth."""
     cfg = config or GeometryConfig()
-    centre = central_box(clip_box(box, intrinsics), cfg.central_fraction)
-    central_cam, central_depth = back_project_box(depth, intrinsics, centre, cfg.max_depth)
-    if len(central_depth) == 0:
+    clipped = clip_box(box, intrinsics)
+    x0, y0, x1, y1 = clipped
+    if x1 <= x0 or y1 <= y0:
         return None
-    position = camera_to_map(central_cam, pose).mean(axis=0)
-
-    box_cam, box_depth = back_project_box(depth, intrinsics, box, cfg.max_depth)
-    box_points = camera_to_map(box_cam, pose)
-    object_points = box_points[_object_pixels(box_depth, box_points[:, 2], float(np.median(central_depth)), cfg)]
-    lo = np.percentile(object_points, cfg.extent_percentiles[0], axis=0)
-    hi = np.percentile(object_points, cfg.extent_percentiles[1], axis=0)
+    # the box's pixels are back-projected once; the central part is a mask on them (same pixels, same order)
+    patch = depth[y0:y1, x0:x1].astype(np.float64)
+    vs, us = np.nonzero(np.isfinite(patch) & (patch > 0.0) & (patch <= cfg.max_depth))
+    cx0, cy0, cx1, cy1 = central_box(clipped, cfg.central_fraction)
+    central = (us >= cx0 - x0) & (us < cx1 - x0) & (vs >= cy0 - y0) & (vs < cy1 - y0)
+    count = int(np.count_nonzero(central))
+    if count == 0:
+        return None
+    box_depth = patch[vs, us]
+    box_points = camera_to_map(pixel_rays(intrinsics, us + x0, vs + y0) * box_depth[:, None], pose)
+    position = box_points[central].mean(axis=0)
+    reference = float(np.median(box_depth[central]))
+    object_points = box_points[_object_pixels(box_depth, box_points[:, 2], reference, cfg)]
+    lo, hi = np.percentile(object_points, cfg.extent_percentiles, axis=0)
     lo, hi = np.minimum(lo, position), np.maximum(hi, position)
-    return Localization(_vec(position), (_vec(lo), _vec(hi)), len(central_depth))
+    return Localization(_vec(position), (_vec(lo), _vec(hi)), count)
 
 
 def _object_pixels(

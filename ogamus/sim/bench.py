@@ -28,12 +28,16 @@ def bench_sim(args: argparse.Namespace) -> dict[str, Any]:
             env.reset_scene(SceneSpec(layout, seed))
             reset_ms = (time.perf_counter() - started) * 1000.0
             times: list[float] = []
+            floor: list[float] = []
             failed = 0
             action = Action(ActionKind.MOVE_AHEAD)
             for _ in range(steps):
                 started = time.perf_counter()
                 _, result = env.step(action)
                 times.append((time.perf_counter() - started) * 1000.0)
+                started = time.perf_counter()
+                env.raw_camera_call()  # same scene, same pose: what pybullet alone costs for this frame
+                floor.append((time.perf_counter() - started) * 1000.0)
                 failed += not result.success
                 # a walk: mostly forward, turning where blocked, sometimes turning anyway
                 if not result.success or rng.random() < 0.25:
@@ -43,6 +47,8 @@ def bench_sim(args: argparse.Namespace) -> dict[str, Any]:
             scene = env.scene
             results[layout] = {
                 "median_ms": round(float(np.median(times)), 2),
+                "floor_median_ms": round(float(np.median(floor)), 2),
+                "ratio_to_floor": round(float(np.median(times) / np.median(floor)), 3),
                 "p90_ms": round(float(np.percentile(times, 90)), 2),
                 "mean_ms": round(float(np.mean(times)), 2),
                 "objects": len(scene.objects),
@@ -57,6 +63,8 @@ def bench_sim(args: argparse.Namespace) -> dict[str, Any]:
         "seed": seed,
         "frame": f"{config.width}x{config.height} RGB + depth + segmentation, ground truth on, TinyRenderer",
         "actions": "random walk of MoveAhead / RotateLeft / RotateRight",
+        "floor": "pybullet's getCameraImage alone (TinyRenderer, same camera), timed after each step at its pose",
+        "target_ratio": 1.25,
         "cpus": os.cpu_count(),
         "machine": platform.processor() or platform.machine(),
     }

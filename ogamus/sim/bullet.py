@@ -156,19 +156,23 @@ class BulletScene:
                 self.client.resetJointState(uid, 0, state.q[i])
             self._pushed[i] = key
 
-    def render(self, pose: Pose, fov: float, width: int, height: int, near: float, far: float
-               ) -> tuple[NDArray[np.uint8], NDArray[np.float32], NDArray[np.int32]]:
-        """RGB, planar depth in metres (0 where nothing is within ``far``) and GT mask ids (-1: no object)."""
+    def camera_image(self, pose: Pose, fov: float, width: int, height: int, near: float, far: float) -> Any:
+        """pybullet's own camera call, as ``render`` makes it: the floor ``ogamus bench sim`` compares a step with."""
         rot = pose.rotation()
         eye = np.array(pose.position)
         target = eye + rot[:, 2]
         up = -rot[:, 1]
         view = self.client.computeViewMatrix(eye.tolist(), target.tolist(), up.tolist())
         projection = self.client.computeProjectionMatrixFOV(fov, width / height, near, far)
-        _, _, rgba, zbuffer, seg = self.client.getCameraImage(
+        return self.client.getCameraImage(
             width, height, view, projection, shadow=0, lightDirection=list(LIGHT_DIRECTION),
             lightColor=[1.0, 1.0, 1.0], lightAmbientCoeff=0.62, lightDiffuseCoeff=0.38, lightSpecularCoeff=0.0,
             renderer=pb.ER_TINY_RENDERER)
+
+    def render(self, pose: Pose, fov: float, width: int, height: int, near: float, far: float
+               ) -> tuple[NDArray[np.uint8], NDArray[np.float32], NDArray[np.int32]]:
+        """RGB, planar depth in metres (0 where nothing is within ``far``) and GT mask ids (-1: no object)."""
+        _, _, rgba, zbuffer, seg = self.camera_image(pose, fov, width, height, near, far)
         rgb = np.ascontiguousarray(np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3])
         zb = np.asarray(zbuffer, dtype=np.float64).reshape(height, width)
         seg_ids = np.asarray(seg, dtype=np.int64).reshape(height, width)

@@ -479,6 +479,13 @@ class HouseholdEnv:
         return Pose(round(mx, 9), round(my, 9), self.config.camera_height,
                     _normalise_yaw(self._yaw - self._start.yaw), self._horizon)
 
+    def raw_camera_call(self) -> None:
+        """pybullet's camera call alone, at the current pose and with the episode's camera: the floor a step's
+        time is measured against (``ogamus bench sim``); nothing is decoded or kept."""
+        cfg = self.config
+        self._require()
+        self._bullet.camera_image(self.camera_pose_world, self._fov, cfg.width, cfg.height, cfg.near, cfg.max_depth)
+
     def _observe(self, action: Action | None, result: ActionResult | None) -> Observation:
         state, _ = self._require()
         cfg = self.config

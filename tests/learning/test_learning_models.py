@@ -308,3 +308,40 @@ def test_learned_open_adds_the_beliefs_earlier_log_odds_unless_the_agent_changed
         assert remembering.predict(obs, changed, new.objects)[atom] == pytest.approx(now)  # they saw another state
     with pytest.raises(ConfigError, match="open_memory"):
         create(1.5)
+
+
+@pytest.mark.parametrize("kind", ["open", "on", "detector", "classifier"])
+def test_widening_keeps_every_known_class_and_adds_the_new_ones(kind: str) -> None:
+    from ogamus.learning.models import build, widened
+
+    torch.manual_seed(0)
+    known = ("table", "apple", "fridge")
+    classes = ("mug", "fridge", "sofa", "apple", "table")
+    arch = {"open": {"width": 4}, "on": {"hidden": 8}, "detector": {"width": 4}, "classifier": {"width": 4}}[kind]
+    old = build(kind, {"num_classes": len(known), **arch}).eval()
+    new = widened(kind, old, known, classes).eval()
+    assert new.arch["num_classes"] == len(classes)  # type: ignore[index]
+    where = torch.tensor([classes.index(c) for c in known])
+    with torch.no_grad():
+        if kind == "open":
+            crops = torch.rand(3, old.body[0][0].in_channels, 64, 64)
+            geometry = torch.rand(3, old.geometry[0].in_features)
+            assert torch.equal(old(crops, geometry, torch.arange(3)), new(crops, geometry, where))
+        elif kind == "on":
+            features = torch.rand(3, old.net[0].in_features - 2 * old.item.embedding_dim)
+            pairs = torch.tensor([0, 1, 2]), torch.tensor([2, 0, 1])
+            assert torch.equal(old(features, *pairs), new(features, where[pairs[0]], where[pairs[1]]))
+        elif kind == "detector":
+            images = torch.rand(1, 3, 64, 64)
+            (h_old, b_old), (h_new, b_new) = old(images), new(images)
+            # a wider 1x1 conv may sum in another order: equal up to rounding
+            assert torch.allclose(h_old, h_new[:, where], atol=1e-6) and torch.equal(b_old, b_new)
+            fresh = [i for i in range(len(classes)) if classes[i] not in known]
+            assert torch.all(new.heatmap[1].bias[fresh] == -2.19)  # a new class starts at the prior
+        else:
+            crops, geometry = torch.rand(2, 3, 32, 32), torch.rand(2, old.geometry[0].in_features)
+            l_old, l_new = old(crops, geometry), new(crops, geometry)
+            assert torch.allclose(l_old[:, :3], l_new[:, where], atol=1e-6)
+            assert torch.allclose(l_old[:, 3], l_new[:, -1], atol=1e-6)
+    with pytest.raises(ValueError, match="drops"):
+        widened(kind, old, known, classes[:2])

@@ -27,6 +27,7 @@ WRITER_SCRIPT = textwrap.dedent("""
     signal.signal(signal.SIGINT, signal.default_int_handler)
 
     directory, steps, use_with = sys.argv[1], int(sys.argv[2]), sys.argv[3] == "with"
+    wait = len(sys.argv) < 5 or sys.argv[4] == "sync"
     info = synthetic_info(seed=3)
     records = list(synthetic_steps(10, seed=3))
 
@@ -34,6 +35,8 @@ WRITER_SCRIPT = textwrap.dedent("""
         recorder.on_episode_start(info)
         for record in records[:steps]:
             recorder.on_step(record)
+        if wait:  # steps are written beside the caller; without this the last may still be in flight
+            recorder.sync()
         print("flushed", flush=True)
         time.sleep(60)
 
@@ -45,10 +48,10 @@ WRITER_SCRIPT = textwrap.dedent("""
 """)
 
 
-def _start_writer(tmp_path: Path, steps: int, mode: str) -> subprocess.Popen[str]:
+def _start_writer(tmp_path: Path, steps: int, mode: str, wait: str = "sync") -> subprocess.Popen[str]:
     script = tmp_path / "writer.py"
     script.write_text(WRITER_SCRIPT)
-    process = subprocess.Popen([sys.executable, str(script), str(tmp_path / "run"), str(steps), mode], cwd=REPO,
+    process = subprocess.Popen([sys.executable, str(script), str(tmp_path / "run"), str(steps), mode, wait], cwd=REPO,
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert process.stdout is not None
     line = process.stdout.readline()
@@ -89,6 +92,18 @@ def test_sigkill_leaves_every_flushed_step_readable(tmp_path: Path, episode: Epi
     assert_same_step(rewritten.step(5), episode.records[5])
 
 
+def test_sigkill_with_a_step_in_flight_loses_at_most_that_step(tmp_path: Path, episode: Episode) -> None:
+    process = _start_writer(tmp_path, 6, "plain", wait="nosync")  # killed as soon as the last on_step returns
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait(timeout=30)
+    reader = EpisodeReader(tmp_path / "run" / "on-ep0.mcap")
+    steps = list(reader)
+    assert reader.recovered and len(steps) in (5, 6)
+    assert [s.step for s in steps] == list(range(len(steps)))
+    for got, want in zip(steps, episode.records, strict=False):
+        assert_same_step(got, want)
+
+
 def test_sigint_finishes_the_file_and_marks_the_episode_aborted(tmp_path: Path) -> None:
     process = _start_writer(tmp_path, 4, "with")
     os.kill(process.pid, signal.SIGINT)
@@ -124,6 +139,7 @@ def _crashed_copy(tmp_path: Path, episode: Episode, steps: int) -> tuple[bytes, 
         sizes.append(path.stat().st_size)
         for record in episode.records[:steps]:
             writer.write_step(record)
+            writer.sync()  # the step is written beside the caller: wait for it before measuring the file
             sizes.append(path.stat().st_size)
         data = path.read_bytes()
     return data, sizes
@@ -200,6 +216,7 @@ def test_a_step_cut_between_its_chunks_is_dropped_whole(tmp_path: Path, episode:
     with EpisodeWriter(path, episode.info, chunk_size=1024) as writer:  # big messages close chunks mid-step
         for record in episode.records[:3]:
             writer.write_step(record)
+            writer.sync()  # the step is written beside the caller: wait for it before measuring the file
             sizes.append(path.stat().st_size)
         data = path.read_bytes()
     cut = tmp_path / "cut.mcap"

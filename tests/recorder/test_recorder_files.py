@@ -110,6 +110,7 @@ def test_bad_step_data_raises_before_anything_is_written(episode: Episode, tmp_p
     path = tmp_path / "bad.mcap"
     with EpisodeWriter(path, episode.info) as writer:
         writer.write_step(first)
+        writer.sync()
         size = path.stat().st_size
         with pytest.raises(RecordingError, match="step indices must increase"):
             writer.write_step(first)
@@ -123,6 +124,7 @@ def test_bad_step_data_raises_before_anything_is_written(episode: Episode, tmp_p
         nan_belief = dataclasses.replace(second.belief, probabilities=((atom, float("nan")),))
         with pytest.raises(RecordingError, match="cannot write step 1 /belief as JSON"):
             writer.write_step(dataclasses.replace(second, belief=nan_belief))
+        writer.sync()
         assert path.stat().st_size == size  # nothing of a rejected step reached the file
         writer.write_step(second)
         with pytest.raises(RecordingError, match="must not go back"):
@@ -145,3 +147,25 @@ def test_ground_truth_can_be_left_out(episode: Episode, tmp_path: Path) -> None:
     reader = EpisodeReader(path)
     assert not set(T.GROUND_TRUTH_TOPICS) & set(reader.topics())
     assert all(s.observation.ground_truth is None for s in reader)
+
+
+def test_a_write_that_fails_beside_the_caller_is_raised_at_the_next_call(episode: Episode, tmp_path: Path,
+                                                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    from recorder.writer import McapSink
+
+    path = tmp_path / "full-disk.mcap"
+    writer = EpisodeWriter(path, episode.info).open()
+    writer.write_step(episode.records[0])
+    writer.sync()
+
+    def full(self: McapSink) -> None:
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(McapSink, "end_step", full)
+    writer.write_step(episode.records[1])  # accepted: the write happens on the writer's thread
+    with pytest.raises(RecordingError, match=r"writing step 1 failed: OSError: .*No space left") as caught:
+        writer.write_step(episode.records[2])
+    assert isinstance(caught.value.__cause__, OSError)
+    monkeypatch.undo()
+    writer.close()  # the file is still finished; step 0 survives
+    assert [s.step for s in EpisodeReader(path)][:1] == [0]

@@ -207,3 +207,37 @@ def test_camera_pose_is_in_the_optical_frame(recording: Path, episode: Episode) 
         want = episode.records[message.step].observation.pose
         np.testing.assert_allclose(matrix_from_quaternion(q.x, q.y, q.z, q.w), want.rotation(), atol=1e-9)
         assert (pose.position.x, pose.position.y, pose.position.z) == want.position
+
+
+def test_scene_updates_from_cached_entities_decode_as_freshly_built_ones() -> None:
+    from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+
+    from recorder import codec
+    from recorder.synthetic import synthetic_steps
+
+    entities = codec.SceneEntities()
+    records = list(synthetic_steps(6, 3))
+    for k, record in enumerate(records):
+        belief, ns = record.belief, 1_000_000 * (k + 1)
+        built = []
+        for o in belief.objects:
+            lo, hi = o.bounds if o.bounds is not None else codec_bounds(o)
+            built.append(codec._box_entity(o.id, ns, lo, hi,
+                                           codec._rgba(codec.class_colour(o.cls), 0.75 if o.seen_now else 0.4),
+                                           o.id, 13.0, {"class": o.cls, "sightings": str(o.sightings),
+                                                        "score": f"{o.score:.3f}"}))
+        expected = SceneUpdate.FromString(codec._scene(ns, built))
+        cached = SceneUpdate.FromString(codec.encode_scene_belief(belief, ns, entities))
+        assert cached == expected and len(cached.entities) == len(belief.objects) > 0
+        assert all(e.timestamp.ToNanoseconds() == ns for e in cached.entities)  # this step's stamp, not a cached one
+    truth = records[0].observation.ground_truth
+    assert truth is not None
+    again = SceneUpdate.FromString(codec.encode_scene_truth(truth.objects, 7, entities))
+    assert [e.id for e in again.entities] == [f"gt/{o.id}" for o in truth.objects]
+    assert again == SceneUpdate.FromString(codec.encode_scene_truth(truth.objects, 7))
+
+
+def codec_bounds(o: object) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    position, size = o.position, o.size  # type: ignore[attr-defined]
+    return (tuple(p - s / 2 for p, s in zip(position, size, strict=True)),
+            tuple(p + s / 2 for p, s in zip(position, size, strict=True)))
