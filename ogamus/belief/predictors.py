@@ -69,11 +69,12 @@ def match_ground_truth(
     is a mean *surface* point, so for a fridge or a countertop it can be far from the box centre
     while lying on the object. Ties go to the nearer box centre, then to ids.
     """
+    by_type: dict[str, list[GTObject]] = {}
+    for gt in ground_truth.objects:
+        by_type.setdefault(gt.type, []).append(gt)
     pairs: list[tuple[float, float, str, str]] = []
     for obj in objects:
-        for gt in ground_truth.objects:
-            if gt.type != obj.cls:
-                continue
+        for gt in by_type.get(obj.cls, ()):
             d = distance_to_bounds(obj.position, (gt.aabb_min, gt.aabb_max))
             if d <= max_distance:
                 pairs.append((d, math.dist(obj.position, gt.position), obj.id, gt.id))
@@ -153,7 +154,7 @@ class GroundTruthPredictor:
         to_belief = {gid: oid for oid, gid in matched.items()}
         seen = {o.id for o in objects if o.seen_now}
         out: dict[Atom, float] = {}
-        for atom in sorted(gt.atoms):
+        for atom in sorted(gt.atoms, key=Atom.order):
             if atom.predicate == HAND_FREE and not atom.args:
                 out[atom] = 1.0
                 continue

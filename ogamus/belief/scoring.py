@@ -19,11 +19,12 @@ def match_objects(
     objects: Sequence[ObjectBelief], truth: Sequence[GTObject], max_distance: float = 0.5
 ) -> dict[str, str]:
     """One-to-one greedy matching of belief objects to GT objects of the same class by 3-D distance."""
+    by_type: dict[str, list[GTObject]] = {}
+    for g in truth:
+        by_type.setdefault(g.type, []).append(g)
     pairs: list[tuple[float, str, str]] = []
     for o in objects:
-        for g in truth:
-            if o.cls != g.type:
-                continue
+        for g in by_type.get(o.cls, ()):
             d = _distance_to_box(o.position, g.aabb_min, g.aabb_max)
             if d <= max_distance:
                 pairs.append((d, o.id, g.id))

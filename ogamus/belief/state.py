@@ -207,4 +207,4 @@ def update_state(
                  if Atom(CLOSE_TO, (o.id,)) in state and Atom(VIEWING, (o.id,)) in state)
     if effect.manipulated is not None and effect.manipulated in ids:
         state.add(Atom(MANIPULATED, (effect.manipulated,)))
-    return tuple(sorted(probabilities.items())), frozenset(state)
+    return tuple(sorted(probabilities.items(), key=lambda item: item[0].order())), frozenset(state)

@@ -141,6 +141,11 @@ class Atom:
     def __str__(self) -> str:
         return "(" + " ".join((self.predicate, *self.args)) + ")"
 
+    def order(self) -> tuple[str, tuple[str, ...]]:
+        """The sort key of atoms' own order (``sorted(atoms, key=Atom.order)``), compared as plain tuples:
+        the same order as comparing the atoms, many times faster."""
+        return (self.predicate, self.args)
+
     @staticmethod
     def parse(text: str) -> Atom:
         """Inverse of ``str``: ``"(on a b)"`` -> ``Atom("on", ("a", "b"))``."""

@@ -42,6 +42,7 @@ from ogamus.learning.features import (
     OPEN_FEATURES,
     RELATION_FEATURES,
     RELATION_ITEMS,
+    FrameBoxes,
     box_features,
     input_spec,
     open_crop,
@@ -175,6 +176,7 @@ def _add_predicate_samples(out: FrameSamples, observation: Observation, gt: Grou
             out.open_labels.append(1 if obj.id in true_open else 0)
             out.open_classes.append(CLASS_INDEX[obj.type])
             out.open_geometry.append(open_features(observation.depth, box, observation.intrinsics, observation.pose))
+    frame = FrameBoxes(observation.depth, observation.intrinsics, observation.pose)
     for item, item_box in visible:
         if item.type not in RELATION_ITEMS or item.held:
             continue
@@ -186,7 +188,7 @@ def _add_predicate_samples(out: FrameSamples, observation: Observation, gt: Grou
             if label == 2 and rec.type not in CONTAINER:
                 label = 1
             out.features.append(relation_features(observation.depth, item_box, rec_box, observation.intrinsics,
-                                                  observation.pose))
+                                                  observation.pose, frame))
             out.items.append(CLASS_INDEX[item.type])
             out.receptacles.append(CLASS_INDEX[rec.type])
             out.relation_labels.append(label)

@@ -146,10 +146,11 @@ def _box_features(depth: NDArray[np.float32], box: Box, intrinsics: Intrinsics,
         d10 = d50 = d90 = 0.0
     points = _box_points(depth, box, intrinsics, pose)
     if len(points):
-        z10, z50, z90 = (float(v) / DEPTH_SCALE for v in np.percentile(points[:, 2], [10, 50, 90]))
+        # one call for every column's percentiles: each column's order statistics, as three calls gave
+        low, mid, high = np.percentile(points, [10, 50, 90], axis=0)
+        z10, z50, z90 = (float(v) / DEPTH_SCALE for v in (low[2], mid[2], high[2]))
         cx, cy = (float(v) / DEPTH_SCALE for v in np.median(points[:, :2], axis=0))
-        spread = float(np.hypot(*(np.percentile(points[:, :2], 90, axis=0)
-                                  - np.percentile(points[:, :2], 10, axis=0)))) / DEPTH_SCALE
+        spread = float(np.hypot(*(high[:2] - low[:2]))) / DEPTH_SCALE
     else:
         z10 = z50 = z90 = cx = cy = spread = 0.0
     feats = [x0 / w, y0 / h, x1 / w, y1 / h, (x1 - x0) / w, (y1 - y0) / h, math.log(area / (w * h)) / 10.0,
@@ -157,11 +158,27 @@ def _box_features(depth: NDArray[np.float32], box: Box, intrinsics: Intrinsics,
     return feats, np.array([cx, cy, z10, z90])
 
 
+class FrameBoxes:
+    """The box features of one frame, each box's computed once: a box is in many relation pairs."""
+
+    def __init__(self, depth: NDArray[np.float32], intrinsics: Intrinsics, pose: Pose) -> None:
+        self.depth, self.intrinsics, self.pose = depth, intrinsics, pose
+        self._memo: dict[Box, tuple[list[float], NDArray[np.float64]]] = {}
+
+    def features(self, box: Box) -> tuple[list[float], NDArray[np.float64]]:
+        known = self._memo.get(box)
+        if known is None:
+            known = self._memo[box] = _box_features(self.depth, box, self.intrinsics, self.pose)
+        return known
+
+
 def relation_features(depth: NDArray[np.float32], item: Box, receptacle: Box, intrinsics: Intrinsics,
-                      pose: Pose) -> NDArray[np.float32]:
-    """``RELATION_FEATURES`` floats describing whether ``item`` may be on / inside ``receptacle``."""
-    fa, ga = _box_features(depth, item, intrinsics, pose)
-    fr, gr = _box_features(depth, receptacle, intrinsics, pose)
+                      pose: Pose, frame: FrameBoxes | None = None) -> NDArray[np.float32]:
+    """``RELATION_FEATURES`` floats describing whether ``item`` may be on / inside ``receptacle``;
+    ``frame``: the frame's features of boxes seen in other pairs (``depth``, ``intrinsics`` and ``pose``'s)."""
+    boxes = frame or FrameBoxes(depth, intrinsics, pose)
+    fa, ga = boxes.features(item)
+    fr, gr = boxes.features(receptacle)
     ax0, ay0, ax1, ay1 = item
     rx0, ry0, rx1, ry1 = receptacle
     iw = max(0, min(ax1, rx1) - max(ax0, rx0))

@@ -38,6 +38,7 @@ from ogamus.core.types import Atom, Belief, Detection, ObjectBelief, Observation
 from ogamus.learning.checkpoints import ModelClasses
 from ogamus.learning.features import (
     RELATION_ITEMS,
+    FrameBoxes,
     box_crop,
     box_features,
     open_crop,
@@ -50,6 +51,7 @@ from ogamus.learning.models import (
     HALF_SCALE_MIN_SIDE,
     Scored,
     detect_batch,
+    for_inference,
     pixel_box,
     same_class_suppressed,
     second_stage,
@@ -109,7 +111,8 @@ class LearnedPredictor:
         geometry = np.stack([open_features(observation.depth, o.bbox, observation.intrinsics, observation.pose)  # type: ignore[arg-type]
                              for o in openables])
         classes = torch.tensor([self.open_classes.index(o.cls) for o in openables])
-        logits = self.open_model(torch.from_numpy(crops), torch.from_numpy(geometry), classes)
+        logits = self.open_model(torch.from_numpy(crops).to(memory_format=torch.channels_last),
+                                 torch.from_numpy(geometry), classes)
         atoms = [Atom(OPEN, (o.id,)) for o in openables]
         if self.open_memory > 0:
             previous = belief.probability()
@@ -128,8 +131,9 @@ class LearnedPredictor:
         pairs = [(a, r) for a in items for r in receptacles if a.id != r.id]
         if not pairs:
             return {}
+        frame = FrameBoxes(observation.depth, observation.intrinsics, observation.pose)
         feats = np.stack([relation_features(observation.depth, a.bbox, r.bbox, observation.intrinsics,  # type: ignore[arg-type]
-                                            observation.pose) for a, r in pairs])
+                                            observation.pose, frame) for a, r in pairs])
         item_idx = torch.tensor([known.index(a.cls) for a, _ in pairs])
         rec_idx = torch.tensor([known.index(r.cls) for _, r in pairs])
         probs = torch.softmax(self.relation_model(torch.from_numpy(feats), item_idx, rec_idx), dim=1).tolist()
@@ -192,7 +196,8 @@ class LearnedDetector:
             rows = np.clip(((np.arange(DETECTOR_INPUT) + 0.5) * h / DETECTOR_INPUT).astype(int), 0, h - 1)
             cols = np.clip(((np.arange(DETECTOR_INPUT) + 0.5) * w / DETECTOR_INPUT).astype(int), 0, w - 1)
             image = image[rows[:, None], cols[None, :]]
-        x = torch.from_numpy(np.ascontiguousarray(image.transpose(2, 0, 1))).float()[None] / 255.0
+        x = (torch.from_numpy(np.ascontiguousarray(image.transpose(2, 0, 1))).float()[None] / 255.0).to(
+            memory_format=torch.channels_last)
         floor = self.score_threshold if self.second is None else self.second.floor
         decoded = detect_batch(self.model, x, floor, self.max_detections, self.nms_iou, self.half_scale_min_side)[0]
         sx, sy = w / DETECTOR_INPUT, h / DETECTOR_INPUT
@@ -208,7 +213,8 @@ class LearnedDetector:
 
     def _reclassified(self, observation: Observation, boxes: list[Scored], second: SecondStage) -> list[Scored]:
         pixels = [(int(x0), int(y0), int(x1), int(y1)) for _, _, (x0, y0, x1, y1) in boxes]
-        crops = torch.from_numpy(np.stack([box_crop(observation.rgb, b) for b in pixels])).float() / 255.0
+        crops = (torch.from_numpy(np.stack([box_crop(observation.rgb, b) for b in pixels])).float() / 255.0).to(
+            memory_format=torch.channels_last)
         features = torch.from_numpy(np.stack([box_features(observation.depth, b, observation.intrinsics,
                                                            observation.pose) for b in pixels]))
         probabilities = torch.softmax(second.model(crops, features), dim=1)
@@ -232,8 +238,9 @@ def make_predictor(open_weights: str, on_weights: str, config: LearnedPredictorC
     use_threads(config.threads)
     open_model, open_meta = load_checkpoint(open_weights, "open")
     relation_model, relation_meta = load_checkpoint(on_weights, "on")
-    return LearnedPredictor(open_model, relation_model, GeometricPredictor(config.geometric()), config.report_floor,
-                            config.one_support, OPEN_MEMORY if config.open_memory is None else config.open_memory,
+    memory = OPEN_MEMORY if config.open_memory is None else config.open_memory
+    return LearnedPredictor(for_inference(open_model), relation_model, GeometricPredictor(config.geometric()),
+                            config.report_floor, config.one_support, memory,
                             ModelClasses(open_meta), ModelClasses(relation_meta))
 
 
@@ -261,7 +268,8 @@ def make_detector(weights: str, classifier: str | None, config: LearnedDetectorC
                               f"({box_meta.get('detector', {}).get('path')}, SHA-256 {str(learned_on)[:12]}...) than "
                               f"{weights}; extract a dataset with its first stage ({first_stage}), train one on it "
                               f"('ogamus train classifier'), or run the detector alone (classifier 'none')")
-        second = SecondStage(box_model, float(box_meta["alpha"]), float(box_meta["floor"]), ModelClasses(box_meta))
+        second = SecondStage(for_inference(box_model), float(box_meta["alpha"]), float(box_meta["floor"]),
+                             ModelClasses(box_meta))
         meta = box_meta
     resolved = dataclasses.replace(
         config,
@@ -273,5 +281,5 @@ def make_detector(weights: str, classifier: str | None, config: LearnedDetectorC
     )
     assert resolved.score_threshold is not None and resolved.nms_iou is not None  # filled in just above
     assert resolved.half_scale_min_side is not None
-    return LearnedDetector(model, resolved.score_threshold, resolved.max_detections, resolved.nms_iou,
-                           resolved.half_scale_min_side, second, classes)
+    return LearnedDetector(for_inference(model), resolved.score_threshold, resolved.max_detections,
+                           resolved.nms_iou, resolved.half_scale_min_side, second, classes)

@@ -8,6 +8,7 @@ rebuilds exactly the trained shape.
 
 from __future__ import annotations
 
+import copy
 from typing import Any, cast
 
 import torch
@@ -135,6 +136,24 @@ CLASS_ROWS: dict[str, tuple[str, ...]] = {"open": ("cls.weight",), "on": ("item.
 
 def build(kind: str, arch: dict[str, Any]) -> nn.Module:
     return MODELS[kind](**arch)
+
+
+def for_inference(model: nn.Module) -> nn.Module:
+    """A copy of ``model`` to run, not to train: each convolution's batch norm folded into its weights and
+    the weights in channels-last order, about twice as fast on one CPU thread; the outputs equal the
+    model's up to float rounding (feed it ``channels_last`` inputs)."""
+    from torch.nn.utils.fusion import fuse_conv_bn_eval
+
+    ready = copy.deepcopy(model).eval()
+    for module in ready.modules():
+        if not isinstance(module, nn.Sequential):
+            continue
+        for i in range(len(module) - 1):
+            conv, norm = module[i], module[i + 1]
+            if isinstance(conv, nn.Conv2d) and isinstance(norm, nn.BatchNorm2d):
+                module[i] = fuse_conv_bn_eval(conv, norm)
+                module[i + 1] = nn.Identity()
+    return ready.to(memory_format=torch.channels_last)  # type: ignore[call-overload,no-any-return]
 
 
 def widened(kind: str, model: nn.Module, known: tuple[str, ...], classes: tuple[str, ...]) -> nn.Module:

@@ -345,3 +345,35 @@ def test_widening_keeps_every_known_class_and_adds_the_new_ones(kind: str) -> No
             assert torch.allclose(l_old[:, 3], l_new[:, -1], atol=1e-6)
     with pytest.raises(ValueError, match="drops"):
         widened(kind, old, known, classes[:2])
+
+
+@pytest.mark.parametrize("kind", ["open", "detector", "classifier"])
+def test_a_model_made_ready_for_inference_answers_as_the_model(kind: str) -> None:
+    from ogamus.learning.models import build, for_inference
+
+    torch.manual_seed(1)
+    model = build(kind, {"num_classes": 5, "width": 4})
+    for module in model.modules():  # batch-norm statistics as training leaves them, not the identity
+        if isinstance(module, torch.nn.BatchNorm2d):
+            module.running_mean.uniform_(-0.5, 0.5)
+            module.running_var.uniform_(0.5, 2.0)
+            module.weight.data.uniform_(0.5, 1.5)
+            module.bias.data.uniform_(-0.2, 0.2)
+    model.eval()
+    ready = for_inference(model)
+    assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in ready.modules())
+    assert any(isinstance(m, torch.nn.BatchNorm2d) for m in model.modules())  # the original is left as it was
+    fast = torch.channels_last
+    with torch.no_grad():
+        if kind == "open":
+            crops = torch.rand(3, model.body[0][0].in_channels, 64, 64)
+            geometry, classes = torch.rand(3, model.geometry[0].in_features), torch.tensor([0, 2, 4])
+            pairs = [(model(crops, geometry, classes), ready(crops.to(memory_format=fast), geometry, classes))]
+        elif kind == "detector":
+            images = torch.rand(2, 3, 64, 64)
+            pairs = list(zip(model(images), ready(images.to(memory_format=fast)), strict=True))
+        else:
+            crops, geometry = torch.rand(4, 3, 32, 32), torch.rand(4, model.geometry[0].in_features)
+            pairs = [(model(crops, geometry), ready(crops.to(memory_format=fast), geometry))]
+    for want, got in pairs:
+        assert got.shape == want.shape and torch.allclose(got, want, atol=1e-4, rtol=1e-4)
