@@ -47,6 +47,7 @@ def bench_replay(args: argparse.Namespace) -> dict[str, Any]:
         start = time.perf_counter()
         export_rrd(source, root / "ep.rrd", compare=root / "gt+gt.swap.mcap")
         out["export_rrd_compare_s"] = round(time.perf_counter() - start, 3)
+        out["export_rrd_compare_steps_per_s"] = round(steps / out["export_rrd_compare_s"], 1)
         out["rrd_bytes"] = (root / "ep.rrd").stat().st_size
         start = time.perf_counter()
         plot_episode(source, root / "ep.png")
@@ -59,7 +60,20 @@ def bench_replay(args: argparse.Namespace) -> dict[str, Any]:
             start = time.perf_counter()
             replay_directory(pool, root / f"pool-out-{workers}", ReplayOptions(predictor="geometric"), workers=workers)
             out[f"directory_4x{steps}_workers{workers}_s"] = round(time.perf_counter() - start, 3)
+    speed_up = out[f"directory_4x{steps}_workers1_s"] / out[f"directory_4x{steps}_workers2_s"]
+    out["headline"] = [
+        {"what": "replay gt+gt, one core", "measured": out["gt+gt"]["replay_steps_per_s"], "unit": "steps/s",
+         "target": REPLAY_TARGET, "met": out["gt+gt"]["replay_steps_per_s"] >= REPLAY_TARGET},
+        {"what": "replay of a directory, 2 workers", "measured": round(speed_up, 2), "unit": "x one worker",
+         "target": 1.8, "met": speed_up >= 1.8},
+        {"what": "Rerun export (with a comparison)", "measured": out["export_rrd_compare_steps_per_s"],
+         "unit": "steps/s", "target": EXPORT_TARGET, "met": out["export_rrd_compare_steps_per_s"] >= EXPORT_TARGET},
+    ]
     return out
+
+
+REPLAY_TARGET = 500.0  # steps/s a core, gt+gt, images decoded
+EXPORT_TARGET = 200.0
 
 
 # episodes the diagnose benchmark records (test_on.json's first kitchen and bedroom ones): long enough for a

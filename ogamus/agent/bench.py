@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 BENCH_TASKS = ("test_objnav", "test_on")  # shipped task sets, by name
+AGENT_TARGET = 40.0  # steps/s end to end with gt perception
 
 
 def bench_agent(args: argparse.Namespace) -> dict[str, Any]:
@@ -42,6 +43,9 @@ def bench_agent(args: argparse.Namespace) -> dict[str, Any]:
         "stage_share": {k: v / staged for k, v in sorted(stages.items())},
         "stage_ms_per_step": {k: 1000 * v / max(1, steps) for k, v in sorted(stages.items())},
         "note": "wall includes scene building at reset; stage shares are of the per-step loop",
+        "headline": [{"what": "agent steps/s, gt perception", "measured": round(steps / wall, 1), "unit": "steps/s",
+                      "reference": "environment " + f"{1000 * stages.get('environment', 0.0) / max(1, steps):.1f} ms "
+                                   "a step of it", "target": AGENT_TARGET, "met": steps / wall >= AGENT_TARGET}],
     }
 
 
@@ -62,8 +66,16 @@ class _Collect:
         return None
 
 
+RECORD_EPISODES = 6  # paired episodes of ``bench record`` (objnav and on, alternating)
+RECORD_OVERHEAD_TARGET = 0.05
+RECORD_BYTES_TARGET = 40_000
+
+
 def bench_record(args: argparse.Namespace) -> dict[str, Any]:
-    """Agent steps/s with and without the MCAP recorder on real simulator episodes, and bytes/step."""
+    """Recording's cost to the agent, as a paired comparison: each episode runs without and with the MCAP
+    recorder, in alternating order (plain first for even episodes, recorded first for odd ones, so a drift of
+    the machine's speed cancels), and the overhead is the mean of the per-episode ratios, with its spread."""
+    import statistics
     import tempfile
 
     from ogamus.agent.agent import Agent, AgentConfig
@@ -72,40 +84,63 @@ def bench_record(args: argparse.Namespace) -> dict[str, Any]:
     from recorder import EpisodeRecorder
     from recorder.bench import bench_record as bench_recorder_only
 
-    specs = load_tasks(Path(BENCH_TASKS[0]))[:2]
+    episodes = int(args.steps or RECORD_EPISODES)
+    pools = [load_tasks(Path(name)) for name in BENCH_TASKS]
+    specs = [pools[i % len(pools)][i // len(pools)] for i in range(episodes)]
     agent = Agent(AgentConfig(seed=args.seed))
-    timings: dict[str, float] = {}
-    steps: dict[str, int] = {}
+    ratios: list[float] = []
+    seconds = {"plain": 0.0, "recorded": 0.0}
+    steps = 0
+    recorded_bytes = 0
     collect = _Collect()
     with HouseholdEnv(SimConfig()) as env, tempfile.TemporaryDirectory(prefix="ogamus-bench-") as tmp:
-        for spec in specs:  # warm the scene cache so both passes pay the same
-            env.reset(spec)
-        for mode in ("plain", "recorded", "plain again"):
-            recorder = EpisodeRecorder(Path(tmp) / mode.replace(" ", "-"), run_config={"bench": mode})
-            start = time.perf_counter()
-            count = 0
-            for spec in specs:
-                observers: list[Any] = [recorder] if mode == "recorded" else []
-                if mode == "plain" and spec is specs[0]:
+        for k, spec in enumerate(specs):
+            env.reset(spec)  # the scene is built once, before either run is timed
+            order = ("plain", "recorded") if k % 2 == 0 else ("recorded", "plain")
+            took: dict[str, float] = {}
+            for mode in order:
+                recorder = EpisodeRecorder(Path(tmp) / f"{mode}-{k}", run_config={"bench": mode}) \
+                    if mode == "recorded" else None
+                observers: list[Any] = [recorder] if recorder is not None else []
+                if k == 0 and mode == "plain":
                     observers.append(collect)
+                start = time.perf_counter()
                 outcome = agent.run(env, spec, observers=observers)
-                if mode == "recorded":
+                if recorder is not None:
                     recorder.on_episode_end(_result(spec, outcome))
-                count += outcome.steps
-            timings[mode] = time.perf_counter() - start
-            steps[mode] = count
-            recorder.close()
-        recorded_bytes = sum(p.stat().st_size for p in (Path(tmp) / "recorded").glob("*.mcap"))
-    plain = (timings["plain"] + timings["plain again"]) / (steps["plain"] + steps["plain again"])
-    recorded = timings["recorded"] / steps["recorded"]
+                    recorder.close()
+                took[mode] = time.perf_counter() - start
+                if recorder is not None:
+                    recorded_bytes += sum(p.stat().st_size for p in (Path(tmp) / f"{mode}-{k}").glob("*.mcap"))
+            steps += outcome.steps
+            ratios.append(took["recorded"] / took["plain"] - 1.0)
+            for mode, value in took.items():
+                seconds[mode] += value
+    overhead = statistics.fmean(ratios)
+    bytes_per_step = recorded_bytes / max(1, steps)
     recorder_only = bench_recorder_only(args, frames=collect.records, info=collect.info)
     return {
-        "episodes": len(specs),
-        "steps_per_second_plain": 1.0 / plain,
-        "steps_per_second_recorded": 1.0 / recorded,
-        "recording_overhead": recorded / plain - 1.0,
-        "bytes_per_step": recorded_bytes / steps["recorded"],
+        "episodes": episodes,
+        "steps": steps,
+        "steps_per_second_plain": steps / seconds["plain"],
+        "steps_per_second_recorded": steps / seconds["recorded"],
+        "recording_overhead": overhead,
+        "recording_overhead_per_episode": [round(r, 4) for r in ratios],
+        "recording_overhead_stdev": statistics.stdev(ratios) if len(ratios) > 1 else 0.0,
+        "bytes_per_step": bytes_per_step,
         "recorder_only": recorder_only,
+        "method": "paired: each episode without and with the recorder, alternating which runs first",
+        "headline": [
+            {"what": "recording overhead (paired episodes)", "measured": round(overhead, 4), "unit": "ratio",
+             "spread": round(statistics.stdev(ratios), 4) if len(ratios) > 1 else 0.0,
+             "reference": "the same episodes without the recorder", "target": RECORD_OVERHEAD_TARGET,
+             "met": overhead < RECORD_OVERHEAD_TARGET},
+            {"what": "recorded bytes a step", "measured": round(bytes_per_step), "unit": "B",
+             "target": RECORD_BYTES_TARGET, "met": bytes_per_step <= RECORD_BYTES_TARGET},
+            {"what": "agent steps/s, gt perception, recording on", "measured": round(steps / seconds["recorded"], 1),
+             "unit": "steps/s", "reference": f"{steps / seconds['plain']:.1f} without recording",
+             "target": AGENT_TARGET, "met": steps / seconds["recorded"] >= AGENT_TARGET},
+        ],
     }
 
 

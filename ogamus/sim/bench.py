@@ -10,6 +10,8 @@ from typing import Any
 
 import numpy as np
 
+FLOOR_RATIO_TARGET = 1.25  # a step may cost this much more than pybullet's own camera call
+
 
 def bench_sim(args: argparse.Namespace) -> dict[str, Any]:
     from ogamus.core.types import Action, ActionKind, SceneSpec
@@ -57,14 +59,19 @@ def bench_sim(args: argparse.Namespace) -> dict[str, Any]:
                 "reset_ms": round(reset_ms, 1),
                 "failed_steps": failed,
             }
+    headline = [{"what": f"simulator step, {layout} ({r['objects']} objects)", "measured": r["ratio_to_floor"],
+                 "unit": "x floor", "floor": f"{r['floor_median_ms']} ms pybullet camera call",
+                 "detail": f"{r['median_ms']} ms median", "target": FLOOR_RATIO_TARGET,
+                 "met": r["ratio_to_floor"] <= FLOOR_RATIO_TARGET} for layout, r in results.items()]
     return {
+        "headline": headline,
         "layouts": results,
         "steps_per_layout": steps,
         "seed": seed,
         "frame": f"{config.width}x{config.height} RGB + depth + segmentation, ground truth on, TinyRenderer",
         "actions": "random walk of MoveAhead / RotateLeft / RotateRight",
         "floor": "pybullet's getCameraImage alone (TinyRenderer, same camera), timed after each step at its pose",
-        "target_ratio": 1.25,
+        "target_ratio": FLOOR_RATIO_TARGET,
         "cpus": os.cpu_count(),
         "machine": platform.processor() or platform.machine(),
     }

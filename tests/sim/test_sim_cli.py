@@ -46,7 +46,11 @@ def test_tasks_generate_then_check(tmp_path: Path, capsys: pytest.CaptureFixture
 def test_bench_sim_reports_per_layout() -> None:
     result = bench_sim(argparse.Namespace(steps=4, layout=["bathroom"], seed=1))
     row = result["layouts"]["bathroom"]
-    assert set(row) >= {"median_ms", "p90_ms", "objects", "bodies"}
+    assert set(row) >= {"median_ms", "p90_ms", "objects", "bodies", "floor_median_ms", "ratio_to_floor"}
+    assert row["floor_median_ms"] > 0
+    assert row["ratio_to_floor"] == pytest.approx(row["median_ms"] / row["floor_median_ms"], rel=0.01)
+    (headline,) = result["headline"]
+    assert headline["measured"] == row["ratio_to_floor"] and headline["target"] == 1.25
     assert row["objects"] > 20 and row["median_ms"] > 0
 
 
