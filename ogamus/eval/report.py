@@ -290,8 +290,9 @@ def _notes() -> list[str]:
         "- n/a: the random agent builds no belief, so grounding and predicate metrics do not apply to it.",
         "- Paper figures (Lamanna et al., KR 2022) come from AI2-THOR (Table 1) and RoboTHOR (Table 2) with their "
         "own scenes, detectors and episode sets; ours from the ogamus household simulator. They frame our "
-        "numbers, they are not the same experiment. Table 1's C_GT used ground-truth detection with *learned* "
-        "predicate classifiers, while our `gt` row also takes predicates from ground truth. Table 2 success uses "
+        "numbers, they are not the same experiment. Table 1's C_GT (ground-truth detection, *learned* predicate "
+        "classifiers) is compared with our `gt-detector` row; our `gt` row also takes predicates from ground "
+        "truth, an oracle upper bound with no paper counterpart. Table 2 success uses "
         "the RoboTHOR rule (target visible within 1 m at Stop), shown in our `Success (RoboTHOR rule)` column.",
         "",
     ]

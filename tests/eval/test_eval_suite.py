@@ -17,9 +17,9 @@ def test_shipped_suites_load_and_expand_to_every_task_row_and_episode() -> None:
     for suite in (smoke, paper):
         assert [t.name for t in suite.tasks] == ["on", "open", "close", "objnav", "objnav_robothor"]
         names = {r.name for r in suite.rows} | {s.name for s in suite.skipped}
-        assert names == {"random", "noisy-gt", "learned", "gt"}
+        assert names == {"random", "noisy-gt", "learned", "gt-detector", "gt"}
         if "learned" not in DETECTORS:
-            assert [s.name for s in suite.skipped] == ["learned"]
+            assert [s.name for s in suite.skipped] == ["learned", "gt-detector"]
             assert "not registered" in suite.skipped[0].reason
         expected = sum(len(suite.episodes[t.name]) * len(suite.rows_for(t.name)) for t in suite.tasks)
         assert len(suite.jobs()) == expected
@@ -30,6 +30,11 @@ def test_shipped_suites_load_and_expand_to_every_task_row_and_episode() -> None:
     # the paper's Table 2 (RoboTHOR) beside the task judged by the RoboTHOR rule
     objnav_random = [e for e in paper.reference if e.task == "objnav_robothor" and e.row == "random"]
     assert objnav_random[0].values == {"success": 0.0172, "spl": 0.0133}
+    # the paper's C_GT (gt detector, learned predicates) sits beside our gt-detector row, not the gt oracle
+    c_gt = [e for e in paper.reference if "C_GT" in e.label]
+    assert len(c_gt) == 4 and {e.row for e in c_gt} == {"gt-detector"}
+    rows = {r.name: r for r in paper.rows}
+    assert "upper bound" in rows["gt"].label
 
 
 def test_a_suite_with_several_bad_rows_gives_one_error_listing_all(tmp_path: Path) -> None:
