@@ -54,17 +54,19 @@ def bench_replay(args: argparse.Namespace) -> dict[str, Any]:
         out["plot_s"] = round(time.perf_counter() - start, 3)
         pool = root / "pool"
         pool.mkdir()
-        for i in range(4):
+        for i in range(POOL_EPISODES):
             record_live(pool / f"ep{i}.mcap", "gt", "gt", steps=steps, seed=seed + i, size=FRAME, episode=f"ep{i}")
         for workers in (1, 2):
             start = time.perf_counter()
             replay_directory(pool, root / f"pool-out-{workers}", ReplayOptions(predictor="geometric"), workers=workers)
-            out[f"directory_4x{steps}_workers{workers}_s"] = round(time.perf_counter() - start, 3)
-    speed_up = out[f"directory_4x{steps}_workers1_s"] / out[f"directory_4x{steps}_workers2_s"]
+            out[f"directory_{POOL_EPISODES}x{steps}_workers{workers}_s"] = round(time.perf_counter() - start, 3)
+    pool_key = f"directory_{POOL_EPISODES}x{steps}_workers"
+    speed_up = out[f"{pool_key}1_s"] / out[f"{pool_key}2_s"]
     out["headline"] = [
         {"what": "replay gt+gt, one core", "measured": out["gt+gt"]["replay_steps_per_s"], "unit": "steps/s",
          "target": REPLAY_TARGET, "met": out["gt+gt"]["replay_steps_per_s"] >= REPLAY_TARGET},
-        {"what": "replay of a directory, 2 workers", "measured": round(speed_up, 2), "unit": "x one worker",
+        {"what": f"replay of {POOL_EPISODES} recordings, 2 spawned workers (their start-up included)",
+         "measured": round(speed_up, 2), "unit": "x in-process", "reference": "free cores bound it",
          "target": 1.8, "met": speed_up >= 1.8},
         {"what": "Rerun export (with a comparison)", "measured": out["export_rrd_compare_steps_per_s"],
          "unit": "steps/s", "target": EXPORT_TARGET, "met": out["export_rrd_compare_steps_per_s"] >= EXPORT_TARGET},
@@ -72,6 +74,7 @@ def bench_replay(args: argparse.Namespace) -> dict[str, Any]:
     return out
 
 
+POOL_EPISODES = 8
 REPLAY_TARGET = 500.0  # steps/s a core, gt+gt, images decoded
 EXPORT_TARGET = 200.0
 
