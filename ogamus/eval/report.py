@@ -22,6 +22,7 @@ from typing import Any
 
 from ogamus.eval.metrics import aggregate, wilson_interval
 from ogamus.eval.pool import JobOutcome, RunSummary
+from ogamus.eval.scaleout import cost_lines, cost_summary
 from ogamus.eval.suite import Suite
 
 REPORT_FORMAT = "ogamus.eval.report/1"
@@ -131,9 +132,12 @@ def build_report(suite: Suite, summary: RunSummary) -> dict[str, Any]:
         })
     errors = [{"key": o.key, "error": (o.error or "").strip().splitlines()[-1:] or [""], "worker": o.worker}
               for o in summary.errors.values()]
+    by_key = {job.key: job for job in summary.jobs}
+    cost = cost_summary((by_key[k].row.name, o.wall_seconds) for k, o in summary.outcomes.items() if k in by_key)
     return {
         "format": REPORT_FORMAT, "created": datetime.now(UTC).isoformat(timespec="seconds"),
         "code_version": code_version(), "suite": suite.to_dict(), "run": summary.to_dict(), "tasks": tasks,
+        "cost": cost,
         "skipped_rows": [s.to_dict() for s in suite.skipped],
         "errors": [{**e, "error": e["error"][0]} for e in errors],
     }
@@ -209,6 +213,8 @@ def render_markdown(report: Mapping[str, Any], plots: Sequence[str] = ()) -> str
                 f"again on the next `ogamus eval` with the same --out-dir (tracebacks in errors.jsonl).", ""]
         out += [f"- `{e['key']}` (worker {e['worker']}): {e['error']}" for e in report["errors"][:20]]
         out += [""]
+    if report.get("cost", {}).get("rows"):
+        out += cost_lines(report["cost"])
     out += _notes()
     if plots:
         out += ["## Plots", ""]
