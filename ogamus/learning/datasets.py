@@ -43,7 +43,7 @@ from ogamus.learning.features import (
     RELATION_FEATURES,
     RELATION_ITEMS,
     FrameBoxes,
-    box_features,
+    box_features_many,
     input_spec,
     open_crop,
     open_features,
@@ -141,13 +141,14 @@ def detected_box_labels(boxes: Sequence[Box], truth: Sequence[Box], labels: Sequ
 
 def _add_box_samples(out: FrameSamples, observation: Observation, boxes: Sequence[Box], labels: Sequence[int],
                      classes: Sequence[int], scores: Sequence[float], detected: bool) -> None:
-    for box, label, cls, score in zip(boxes, labels, classes, scores, strict=True):
+    features = box_features_many(observation.depth, list(boxes), observation.intrinsics, observation.pose)
+    for box, label, cls, score, row in zip(boxes, labels, classes, scores, features, strict=True):
         out.box_boxes.append(box)
         out.box_labels.append(label)
         out.box_classes.append(cls)
         out.box_scores.append(score)
         out.box_detected.append(detected)
-        out.box_features.append(box_features(observation.depth, box, observation.intrinsics, observation.pose))
+        out.box_features.append(row)
 
 
 def match_to_objects(detections: Sequence[Detection], visible: Sequence[tuple[Any, Box]],

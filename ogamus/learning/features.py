@@ -112,6 +112,82 @@ def box_features(depth: NDArray[np.float32], box: Box, intrinsics: Intrinsics, p
                       dtype=np.float32)
 
 
+def box_features_many(depth: NDArray[np.float32], boxes: list[Box], intrinsics: Intrinsics,
+                      pose: Pose) -> NDArray[np.float32]:
+    """``box_features`` of many boxes of one frame at once (N x ``BOX_FEATURES``): the percentiles of every box
+    from one sort instead of numpy calls per box (the detector's second stage reads up to 50 boxes a frame).
+    Equal to ``box_features`` up to float rounding (linear interpolation as numpy's)."""
+    n = len(boxes)
+    if n == 0:
+        return np.zeros((0, BOX_FEATURES), dtype=np.float32)
+    w, h = intrinsics.width, intrinsics.height
+    depth_values, depth_counts, grid_us, grid_vs = [], [], [], []
+    for x0, y0, x1, y1 in boxes:
+        values = depth[y0:y1, x0:x1]
+        valid = values[values > 0]
+        depth_values.append(valid)
+        depth_counts.append(valid.size)
+        vs, us = np.mgrid[y0:y1:2, x0:x1:2]
+        grid_us.append(us.ravel())
+        grid_vs.append(vs.ravel())
+    d10, d50, d90 = _segment_quantiles(np.concatenate(depth_values).astype(np.float64), np.asarray(depth_counts),
+                                       (10.0, 50.0, 90.0)).T / DEPTH_SCALE
+    us = np.concatenate(grid_us)
+    vs = np.concatenate(grid_vs)
+    sizes = np.asarray([len(g) for g in grid_us])
+    d = depth[vs, us].astype(np.float64)
+    keep = d > 0
+    owner = np.repeat(np.arange(n), sizes)[keep]
+    us, vs, d = us[keep], vs[keep], d[keep]
+    cam = np.stack([(us + 0.5 - intrinsics.cx) / intrinsics.fx * d, (vs + 0.5 - intrinsics.cy) / intrinsics.fy * d,
+                    d], axis=1)
+    rel = cam @ pose.rotation().T
+    counts = np.bincount(owner, minlength=n)
+    z = _segment_quantiles(rel[:, 2], counts, (10.0, 50.0, 90.0)) / DEPTH_SCALE
+    x = _segment_quantiles(rel[:, 0], counts, (10.0, 90.0))
+    y = _segment_quantiles(rel[:, 1], counts, (10.0, 90.0))
+    spread = np.hypot(x[:, 1] - x[:, 0], y[:, 1] - y[:, 0]) / DEPTH_SCALE
+    box = np.asarray(boxes, dtype=np.float64)
+    bw, bh = box[:, 2] - box[:, 0], box[:, 3] - box[:, 1]
+    area = np.maximum(1.0, bw * bh)
+    distance = d50 * DEPTH_SCALE
+    out = np.stack([box[:, 0] / w, box[:, 1] / h, box[:, 2] / w, box[:, 3] / h, bw / w, bh / h,
+                    np.log(area / (w * h)) / 10.0, d10, d50, d90, np.asarray(depth_counts) / area,
+                    z[:, 0], z[:, 1], z[:, 2], spread, bw / intrinsics.fx * distance, bh / intrinsics.fy * distance],
+                   axis=1)
+    return out.astype(np.float32)
+
+
+def _segment_quantiles(values: NDArray[np.float64], counts: NDArray[np.int_],
+                       percentiles: tuple[float, ...]) -> NDArray[np.float64]:
+    """Per consecutive segment of ``values`` (segment k holds ``counts[k]`` of them), its percentiles with
+    numpy's default (linear) interpolation; 0 for an empty segment. One sort for every segment."""
+    segments = len(counts)
+    out = np.zeros((segments, len(percentiles)))
+    if values.size == 0:
+        return out
+    owner = np.repeat(np.arange(segments), counts)
+    # one sort of a key that orders by segment, then by value (faster than lexsort; values closer than the
+    # key's resolution, ~1e-13 of the span, may swap, which moves a percentile by as little)
+    low = float(values.min())
+    span = float(values.max()) - low + 1.0
+    ordered = values[np.argsort(owner * span + (values - low))]
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    filled = counts > 0
+    size = counts[filled].astype(np.float64)
+    for j, p in enumerate(percentiles):
+        q = p / 100.0
+        virtual = size * q + (1.0 - q) - 1.0  # numpy's index for the linear method
+        below = np.floor(virtual)
+        gamma = virtual - below
+        lo = np.clip(below.astype(np.int64), 0, counts[filled] - 1) + starts[filled]
+        hi = np.clip(below.astype(np.int64) + 1, 0, counts[filled] - 1) + starts[filled]
+        a, b = ordered[lo], ordered[hi]
+        diff = b - a
+        out[filled, j] = np.where(gamma >= 0.5, b - diff * (1.0 - gamma), a + diff * gamma)
+    return out
+
+
 def open_features(depth: NDArray[np.float32], box: Box, intrinsics: Intrinsics, pose: Pose) -> NDArray[np.float32]:
     """``OPEN_FEATURES`` floats of the box's shape and 3-D extent (an open door widens and deepens it)."""
     return np.asarray(_box_features(depth, box, intrinsics, pose)[0][4:], dtype=np.float32)

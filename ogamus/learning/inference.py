@@ -40,7 +40,7 @@ from ogamus.learning.features import (
     RELATION_ITEMS,
     FrameBoxes,
     box_crop,
-    box_features,
+    box_features_many,
     open_crop,
     open_features,
     relation_features,
@@ -215,8 +215,8 @@ class LearnedDetector:
         pixels = [(int(x0), int(y0), int(x1), int(y1)) for _, _, (x0, y0, x1, y1) in boxes]
         crops = (torch.from_numpy(np.stack([box_crop(observation.rgb, b) for b in pixels])).float() / 255.0).to(
             memory_format=torch.channels_last)
-        features = torch.from_numpy(np.stack([box_features(observation.depth, b, observation.intrinsics,
-                                                           observation.pose) for b in pixels]))
+        features = torch.from_numpy(box_features_many(observation.depth, pixels, observation.intrinsics,
+                                                      observation.pose))
         probabilities = torch.softmax(second.model(crops, features), dim=1)
         classes, scores = second_stage(torch.tensor([s for _, s, _ in boxes]), probabilities, second.alpha)
         return same_class_suppressed([(c, s, box) for c, s, (_, _, box) in zip(classes.tolist(), scores.tolist(),

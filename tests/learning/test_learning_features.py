@@ -1,0 +1,40 @@
+"""The box features, one box at a time and many at once, agree."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ogamus.learning.features import BOX_FEATURES, FrameBoxes, box_features, box_features_many, relation_features
+from ogamus.perception.testing import contract_observations
+
+
+def test_many_boxes_at_once_give_each_boxs_features() -> None:
+    rng = np.random.default_rng(4)
+    for observation in contract_observations()[:3]:
+        depth = observation.depth.copy()
+        depth[:40, :40] = 0.0  # a corner without depth: a box there has no points
+        h, w = depth.shape
+        boxes = [(0, 0, 30, 30), (5, 5, 6, 6), (0, 0, w, h)]
+        for _ in range(25):
+            x0, y0 = (int(v) for v in rng.integers(0, min(w, h) - 2, 2))
+            boxes.append((x0, y0, int(min(w, x0 + rng.integers(1, 80))), int(min(h, y0 + rng.integers(1, 80)))))
+        many = box_features_many(depth, boxes, observation.intrinsics, observation.pose)
+        one = np.stack([box_features(depth, b, observation.intrinsics, observation.pose) for b in boxes])
+        assert many.shape == (len(boxes), BOX_FEATURES) and many.dtype == np.float32
+        np.testing.assert_allclose(many, one, rtol=1e-6, atol=1e-7)
+        assert np.all(many[0, 7:10] == 0.0)  # no valid depth: percentiles 0, as one box at a time gives
+    assert box_features_many(depth, [], observation.intrinsics, observation.pose).shape == (0, BOX_FEATURES)
+
+
+def test_a_frames_box_features_are_computed_once_and_equal_fresh_ones() -> None:
+    observation = contract_observations()[0]
+    frame = FrameBoxes(observation.depth, observation.intrinsics, observation.pose)
+    h, w = observation.depth.shape
+    a, b = (w // 10, h // 5, w // 2, h - 2), (w // 4, h // 3, w - 1, h)
+    cached = relation_features(observation.depth, a, b, observation.intrinsics, observation.pose, frame)
+    fresh = relation_features(observation.depth, a, b, observation.intrinsics, observation.pose)
+    assert np.array_equal(cached, fresh)
+    assert frame.features(a) is frame.features(a)  # the same object: not computed again
+    with pytest.raises(TypeError):
+        frame.features([1, 2, 6, 9])  # type: ignore[arg-type]  # a box is a tuple, hashable
