@@ -92,6 +92,10 @@ def add_eval_perception_parser(sub: Any) -> None:
     parser.add_argument("--every", type=int, default=1, help="evaluate every k-th frame")
     parser.add_argument("--detector", action="append", default=None, help="only these detectors (repeatable)")
     parser.add_argument("--predictor", action="append", default=None, help="only these predictors (repeatable)")
+    parser.add_argument("--detector-arg", action="append", metavar="KEY=VALUE",
+                        help="config of the named --detector(s), e.g. weights=out/det/new.pt")
+    parser.add_argument("--predictor-arg", action="append", metavar="KEY=VALUE",
+                        help="config of the named --predictor(s), e.g. on_weights=out/on.pt")
     parser.add_argument("--json", action="store_true", help="print the scores as JSON")
     parser.set_defaults(func=eval_perception_command)
 
@@ -158,6 +162,8 @@ def _selection(fit: dict[str, Any]) -> str:
 
 
 def eval_perception_command(args: argparse.Namespace) -> int:
+    from ogamus.core.errors import ConfigError
+    from ogamus.core.registry import parse_config_args
     from ogamus.learning.datasets import recording_files
     from ogamus.learning.evaluation import evaluate_perception
 
@@ -169,7 +175,13 @@ def eval_perception_command(args: argparse.Namespace) -> int:
         else:
             files = recording_files(args.recordings)
             _check_split(files, args.split)
-        report = evaluate_perception(files, detectors=args.detector, predictors=args.predictor, every=args.every)
+        detector_config = parse_config_args(args.detector_arg)
+        predictor_config = parse_config_args(args.predictor_arg)
+        if (detector_config and not args.detector) or (predictor_config and not args.predictor):
+            raise ConfigError("--detector-arg / --predictor-arg need the --detector / --predictor they configure")
+        report = evaluate_perception(files, detectors=args.detector, predictors=args.predictor, every=args.every,
+                                     detector_args={d: detector_config for d in args.detector or []},
+                                     predictor_args={p: predictor_config for p in args.predictor or []})
     if args.json:
         print(json.dumps({"split": args.split, **report.to_dict()}, indent=1))
     else:

@@ -58,6 +58,10 @@ class _Capture:
         return self.last
 
 
+# the small things whose recall the report names (a fork or a card is a few pixels from across a room)
+SMALL_CLASSES: tuple[str, ...] = ("fork", "knife", "creditcard", "cd", "watch")
+
+
 @dataclass
 class PerceptionReport:
     frames: int = 0
@@ -78,6 +82,10 @@ class PerceptionReport:
             else:
                 rows.append(f"{name:<12} {d['precision']:>7.3f} {d['recall']:>7.3f} {d['map50']:>8.3f} "
                             f"{d['detections']:>7} {d['ground_truth']:>7}")
+                small = {c: k for c, k in d.get("per_class", {}).items() if c in SMALL_CLASSES and k["ground_truth"]}
+                if small:
+                    rows.append(" " * 13 + "recall of small things: " + ", ".join(
+                        f"{c} {k['recall']:.2f} ({k['true_positives']}/{k['ground_truth']})" for c, k in small.items()))
         rows += ["", f"{'predictor':<12} " + " ".join(f"{p + ' P':>9} {p + ' R':>9} {'n':>6}" for p in PREDICATES)]
         for name, d in self.predictors.items():
             if "error" in d:
@@ -126,15 +134,23 @@ def evaluate_detectors(episodes: Sequence[Sequence[Observation]], names: Sequenc
         thresholded = "score_threshold" in inspect.signature(DETECTORS.factory(name)).parameters
         ranking = DETECTORS.create(name, **{**config, "score_threshold": AP_SCORE_FLOOR}) if thresholded else detector
         total, ranked = DetectionCounts(), RankedHits()
+        per_class: dict[str, DetectionCounts] = {}
         for frames in episodes:
             for obs in frames:
                 assert obs.ground_truth is not None  # checked by _frames
                 truth = [(b.object.type, b.bbox) for b in ground_truth_boxes(obs.ground_truth)]
-                total = total + match_detections(detector.detect(obs), truth)
+                found = detector.detect(obs)
+                total = total + match_detections(found, truth)
+                for cls in {c for c, _ in truth} | {d.cls for d in found}:  # matching is within a class
+                    counts = match_detections([d for d in found if d.cls == cls], [t for t in truth if t[0] == cls])
+                    per_class[cls] = per_class.get(cls, DetectionCounts()) + counts
                 ranked.add([(d.cls, d.score, d.bbox) for d in ranking.detect(obs)], truth)
         out[name] = {"precision": total.precision, "recall": total.recall, "detections": total.detections,
                      "ground_truth": total.ground_truth, "true_positives": total.true_positives,
-                     "map50": ranked.mean_average_precision()}
+                     "map50": ranked.mean_average_precision(),
+                     "per_class": {c: {"precision": k.precision, "recall": k.recall, "ground_truth": k.ground_truth,
+                                       "detections": k.detections, "true_positives": k.true_positives}
+                                   for c, k in sorted(per_class.items())}}
     return out
 
 

@@ -44,6 +44,11 @@ def test_eval_perception_puts_every_plugin_in_one_table(recordings: dict[str, Pa
     assert report.frames > 0
     gt = report.detectors["gt"]
     assert gt["precision"] == gt["recall"] == gt["map50"] == 1.0 and gt["ground_truth"] > 0
+    classes = gt["per_class"]
+    assert classes and all(c["recall"] == 1.0 for c in classes.values())
+    assert sum(c["ground_truth"] for c in classes.values()) == gt["ground_truth"]
+    noisy = report.detectors["noisy-gt"]
+    assert sum(c["true_positives"] for c in noisy["per_class"].values()) == noisy["true_positives"]
     assert report.detectors["noisy-gt"]["recall"] < 1.0 and report.detectors["noisy-gt"]["map50"] < 1.0
     assert 0.0 <= report.detectors["learned"]["precision"] <= 1.0
     assert set(report.predictors["learned"]) == {"open", "on", "inside"}
@@ -55,6 +60,19 @@ def test_eval_perception_puts_every_plugin_in_one_table(recordings: dict[str, Pa
     missing = evaluate_perception(files, detectors=["learned"], predictors=["gt"],
                                   detector_args={"learned": {"weights": str(tmp_path / "none.pt")}})
     assert "ogamus train detector" in missing.detectors["learned"]["error"]
+
+
+def test_eval_perception_takes_plugin_settings_from_the_command_line(recordings: dict[str, Path], tmp_path: Path,
+                                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    base = ["eval-perception", "--split", "val", "--recordings", str(recordings["val"]), "--json"]
+    assert main([*base, "--detector", "noisy-gt", "--detector-arg", "seed=3", "--predictor", "gt"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert set(report["detectors"]) == {"noisy-gt"} and "per_class" in report["detectors"]["noisy-gt"]
+    assert main([*base, "--detector", "learned", "--detector-arg", f"weights={tmp_path / 'none.pt'}",
+                 "--predictor", "gt"]) == 0
+    assert "ogamus train detector" in json.loads(capsys.readouterr().out)["detectors"]["learned"]["error"]
+    assert main([*base, "--detector-arg", "seed=3"]) == 1
+    assert "need the --detector" in capsys.readouterr().err
 
 
 def test_eval_perception_refuses_recordings_of_another_split(recordings: dict[str, Path],
