@@ -20,6 +20,7 @@ import bisect
 import json
 import os
 import struct
+import zlib
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,10 +29,11 @@ from typing import Any, Protocol
 import numpy as np
 from foxglove_schemas_protobuf.CompressedImage_pb2 import CompressedImage
 from mcap.data_stream import ReadDataStream
-from mcap.exceptions import McapError
+from mcap.exceptions import McapError, UnsupportedCompressionError
+from mcap.opcode import Opcode
 from mcap.reader import SeekingReader
 from mcap.records import Chunk, ChunkIndex, Message
-from mcap.stream_reader import breakup_chunk
+from mcap.stream_reader import CRCValidationError
 from numpy.typing import NDArray
 
 from ogamus.core import (
@@ -168,7 +170,7 @@ class _IndexedSource:
     def _read_chunk(self, stream: Any, index: ChunkIndex) -> list[Message]:
         try:
             stream.seek(index.chunk_start_offset + 1 + 8)  # past the record's opcode and length
-            records = breakup_chunk(Chunk.read(ReadDataStream(stream)), validate_crc=True)
+            messages = chunk_messages(Chunk.read(ReadDataStream(stream)))
         except _damage_errors() as exc:
             offset = index.chunk_start_offset
             if offset not in self._damaged:
@@ -176,7 +178,46 @@ class _IndexedSource:
                 self.problems.append(f"skipped the damaged chunk at byte {offset} (log times {index.message_start_time}"
                                      f"..{index.message_end_time} ns; {_describe(exc)}): its steps are lost")
             return []
-        return [r for r in records if isinstance(r, Message)]
+        return messages
+
+
+_MESSAGE_HEAD = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time: then the data
+_RECORD_HEAD = struct.Struct("<BQ")  # opcode, length
+
+
+def chunk_messages(chunk: Chunk) -> list[Message]:
+    """The message records of one chunk, its CRC checked: what ``mcap``'s ``breakup_chunk`` gives, parsed with
+    one ``struct`` call per record instead of a stream read per field (a third of a replay's reading time).
+    A torn record raises ``EOFError``; a wrong CRC, ``mcap``'s ``CRCValidationError``."""
+    if chunk.compression == "zstd":
+        import zstandard
+
+        data: bytes = zstandard.decompress(chunk.data, chunk.uncompressed_size)
+    elif chunk.compression == "":
+        data = chunk.data
+    else:
+        raise UnsupportedCompressionError(chunk.compression)  # ogamus writes zstd
+    if chunk.uncompressed_crc != 0 and zlib.crc32(data) != chunk.uncompressed_crc:
+        raise CRCValidationError(expected=chunk.uncompressed_crc, actual=zlib.crc32(data), record=chunk)
+    view = memoryview(data)
+    out: list[Message] = []
+    position, size = 0, len(data)
+    head, message_head = _RECORD_HEAD.size, _MESSAGE_HEAD.size
+    while position < size:
+        if position + head > size:
+            raise EOFError(f"a record's header is cut at byte {position} of a {size}-byte chunk")
+        opcode, length = _RECORD_HEAD.unpack_from(data, position)
+        start, end = position + head, position + head + length
+        if end > size:
+            raise EOFError(f"a {length}-byte record at byte {position} runs past the {size}-byte chunk")
+        if opcode == Opcode.MESSAGE:
+            if length < message_head:
+                raise EOFError(f"a message record of {length} bytes at byte {position} has no room for its header")
+            channel_id, sequence, log_time, publish_time = _MESSAGE_HEAD.unpack_from(data, start)
+            out.append(Message(channel_id=channel_id, sequence=sequence, log_time=log_time,
+                               publish_time=publish_time, data=bytes(view[start + message_head:end])))
+        position = end
+    return out
 
 
 class _ScannedSource:

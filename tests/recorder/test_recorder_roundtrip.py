@@ -241,3 +241,33 @@ def codec_bounds(o: object) -> tuple[tuple[float, ...], tuple[float, ...]]:
     position, size = o.position, o.size  # type: ignore[attr-defined]
     return (tuple(p - s / 2 for p, s in zip(position, size, strict=True)),
             tuple(p + s / 2 for p, s in zip(position, size, strict=True)))
+
+
+def test_our_chunk_parser_gives_the_messages_mcaps_gives(recording: Path) -> None:
+    from mcap.data_stream import ReadDataStream
+    from mcap.reader import SeekingReader
+    from mcap.records import Chunk, Message
+    from mcap.stream_reader import CRCValidationError, breakup_chunk
+
+    from recorder.reader import chunk_messages
+
+    with open(recording, "rb") as stream:
+        summary = SeekingReader(stream).get_summary()
+        assert summary is not None
+        chunks = []
+        for index in summary.chunk_indexes:
+            stream.seek(index.chunk_start_offset + 1 + 8)
+            chunks.append(Chunk.read(ReadDataStream(stream)))
+    assert len(chunks) > 2
+    for chunk in chunks:
+        theirs = [r for r in breakup_chunk(chunk, validate_crc=True) if isinstance(r, Message)]
+        assert chunk_messages(chunk) == theirs
+    chunk = chunks[1]
+    with pytest.raises(CRCValidationError):
+        chunk_messages(dataclasses.replace(chunk, uncompressed_crc=chunk.uncompressed_crc ^ 1))
+    import zstandard
+
+    raw = zstandard.decompress(chunk.data, chunk.uncompressed_size)
+    torn = dataclasses.replace(chunk, compression="", data=raw[:-3], uncompressed_crc=0)
+    with pytest.raises(EOFError, match="runs past"):
+        chunk_messages(torn)
