@@ -64,7 +64,7 @@ def save_checkpoint(path: Path, kind: str, model: nn.Module, extra: dict[str, An
     meta = {"format": CHECKPOINT_FORMAT, "kind": kind, "classes": list(CLASSES), "input": expected_input(kind),
             "arch": arch, **extra}
     if kind == "open":
-        meta["openable"] = sorted(OPENABLE)
+        meta.setdefault("openable", sorted(OPENABLE))  # the trainer names those its crops showed in both states
     path.parent.mkdir(parents=True, exist_ok=True)
     torch.save({"state_dict": model.state_dict(), "meta": meta}, path)
     sidecar_path(path).write_text(json.dumps(meta, indent=1, sort_keys=True) + "\n")

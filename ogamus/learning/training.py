@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from torch import nn
 from torch.nn import functional as F
 
-from ogamus.core.classes import CLASSES
+from ogamus.core.classes import CLASSES, OPENABLE
 from ogamus.core.errors import ConfigError
 from ogamus.learning.checkpoints import file_digest, load_checkpoint, save_checkpoint
 from ogamus.learning.datasets import DatasetError, load_arrays, read_card
@@ -221,7 +221,16 @@ def train_open(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]:
     _shift_decision(model, threshold)
     metrics = {**_precision_recall(p >= threshold, truth), "decision_threshold": threshold,
                "at_0.5_before": _precision_recall(p >= 0.5, truth)}
-    return _finish(out, "open", model, data, config, fit, {"open": metrics}, len(train[0]), len(val[0]))
+    return _finish(out, "open", model, data, config, fit, {"open": metrics}, len(train[0]), len(val[0]),
+                   {"openable": both_states(train[2], train[3])})
+
+
+def both_states(classes: torch.Tensor, labels: torch.Tensor) -> list[str]:
+    """The openable classes the training crops show both open and closed: the only ones the classifier is
+    asked about (of one it saw only closed, its "closed" would be a guess the belief takes for a view)."""
+    seen = {(int(c), bool(label > 0.5)) for c, label in zip(classes.tolist(), labels.tolist(), strict=True)}
+    return sorted(name for i, name in enumerate(CLASSES)
+                  if name in OPENABLE and (i, True) in seen and (i, False) in seen)
 
 
 OPEN_THRESHOLDS: tuple[float, ...] = tuple(round(0.01 * k, 2) for k in range(5, 96))  # 0.05 ... 0.95

@@ -10,9 +10,9 @@ import numpy as np
 import torch
 from torch import nn
 
-from ogamus.core.classes import CLASSES
+from ogamus.core.classes import CLASSES, OPENABLE
 from ogamus.core.types import Intrinsics, Observation, Pose
-from ogamus.learning.checkpoints import LEGACY_OPENABLE, ModelClasses
+from ogamus.learning.checkpoints import ModelClasses
 from ogamus.learning.inference import LearnedDetector
 
 WEIGHTS = Path(__file__).resolve().parents[2] / "datasets" / "weights"
@@ -75,6 +75,16 @@ def test_the_shipped_open_classifier_is_asked_only_about_what_it_was_trained_on(
 
     predictor = PREDICTORS.create("learned")
     assert isinstance(predictor, LearnedPredictor)
-    assert predictor.open_classes.openable == frozenset(LEGACY_OPENABLE)  # not the toilet, book, blinds, ...
-    assert "toilet" in predictor.open_classes and "blinds" not in predictor.open_classes  # known, not as openable
-    assert "sink" not in predictor.relation_classes
+    meta = json.loads((WEIGHTS / "open.json").read_text())
+    # the openables its training crops showed both open and closed, not every openable the catalog has
+    assert predictor.open_classes.openable == frozenset(meta["openable"]) < OPENABLE
+    assert all(c in predictor.open_classes for c in OPENABLE)  # known as classes, asked only about some
+
+
+def test_an_open_classifier_is_asked_only_about_classes_it_saw_in_both_states() -> None:
+    from ogamus.learning.training import both_states
+
+    index = {c: i for i, c in enumerate(CLASSES)}
+    classes = torch.tensor([index["fridge"], index["fridge"], index["blinds"], index["toilet"], index["apple"]])
+    labels = torch.tensor([1.0, 0.0, 0.0, 0.0, 1.0])
+    assert both_states(classes, labels) == ["fridge"]  # blinds and toilet only closed; an apple is no openable
