@@ -23,6 +23,7 @@ SUBCOMMANDS: tuple[str, ...] = (
     "replay.cli",  # replay, view, plot
     "ogamus.learning.cli",  # dataset, train, eval-perception
     "ogamus.eval.cli",  # eval
+    "ogamus.eval.priors",  # priors build
     "ogamus.whatif",  # branch, diagnose (replay.diagnose_cli's, with --what-if)
 )
 

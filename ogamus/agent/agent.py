@@ -111,7 +111,8 @@ class _PerceiveAndDecide:
         with clock("planning"):
             action, plan = self.executive.decide(observation, self.belief)
         grid = self.executive.grid.snapshot() if grid_changed else None
-        return Decision(action, self.belief, perception.detections, grid, plan, self.executive.navigation)
+        return Decision(action, self.belief, perception.detections, grid, plan, self.executive.navigation,
+                        self.executive.step_kind)
 
     def after(self, action: Action, result: ActionResult) -> None:
         self.executive.after(action, result)

@@ -45,9 +45,17 @@ class ExecutiveConfig:
     # metres inside a task's success distance the agent must believe itself (its estimate of an object's
     # position lies on the seen face, the judge measures to the centre)
     success_margin: float = 0.15
+    # metres: a receptacle in view this near counts as looked at closely (a goal-directed explorer expects
+    # less on it); close_to holds within 1.5 m
+    near_view: float = 1.5
+    # low-level actions one plan step aimed at an object may take (approach, facing, retries) before the object
+    # is blamed and the agent turns to another instance or to exploring: an instance out of reach on the
+    # current map, or never in view from where the agent arrives, may not cost the episode its budget
+    steps_per_approach: int = 45
 
     def __post_init__(self) -> None:
-        counts = ("unseen_arrivals_to_give_up", "failures_to_leave_out", "blocked_moves_factor", "routines_per_step")
+        counts = ("unseen_arrivals_to_give_up", "failures_to_leave_out", "blocked_moves_factor", "routines_per_step",
+                  "steps_per_approach")
         for name in counts:
             if getattr(self, name) < 1:
                 raise ConfigError(f"executive.{name} must be >= 1, got {getattr(self, name)}")
@@ -55,7 +63,7 @@ class ExecutiveConfig:
             raise ConfigError(f"executive.second_looks_before_pickup must be >= 0, got "
                               f"{self.second_looks_before_pickup}")
         for name in ("pickup_same_place", "pickup_outnumbered", "viewpoint_radius", "close_enough", "small_object",
-                     "small_approach", "put_clearance", "put_shift", "success_margin"):
+                     "small_approach", "put_clearance", "put_shift", "success_margin", "near_view"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"executive.{name} must be positive, got {getattr(self, name)}")
 

@@ -55,6 +55,7 @@ class Executive:
         self.pose: tuple[float, float] = (0.0, 0.0)
         self.camera_height = 1.5
         self.navigation: NavigationRecord | None = None  # what the navigator thought this step
+        self.step_kind = ""  # what this step's action is for (ogamus.agent.loop.STEP_KINDS)
 
     @property
     def planner_calls(self) -> int:
@@ -176,6 +177,7 @@ class Executive:
         self.camera_height = observation.pose.z
         just_put = observation.last_action is not None and observation.last_action.kind is ActionKind.PUT
         self.trust.note(observation.last_action)
+        self.exploration.observe(belief, observation)
         if not just_put and self.put_to_check is not None:
             item, receptacle = self.put_to_check
             self.put_to_check = None
@@ -184,7 +186,9 @@ class Executive:
             if just_put and self.put_to_check is not None:
                 # the Put's effect is what we meant, not yet what we saw: look once more before stopping
                 tilt = ActionKind.LOOK_DOWN if observation.pose.horizon < 60.0 - 1e-6 else ActionKind.LOOK_UP
+                self.step_kind = "act"
                 return Action(tilt), plans.record("looking where the put object landed", replanned)
+            self.step_kind = "act"
             return Action(ActionKind.STOP), plans.record("goal reached", replanned)
         current = signature(self.relevant(belief), belief)
         exploring = self.routine is not None and self.routine.step is None
@@ -197,8 +201,14 @@ class Executive:
             if self.routine is None:
                 self.routine = self.next_routine(belief, observation)
             routine = self.routine
+            if (routine.step is not None and routine.target_id is not None
+                    and routine.steps >= self.rules.steps_per_approach):
+                self.give_up(routine, f"{routine.steps} steps without getting it done")
+                continue
             action = self.routine_action(routine, belief, observation)
             if action is not None:
+                routine.steps += 1
+                self.step_kind = step_kind(routine, action)
                 return action, plans.record(routine.label, replanned)
             if self.routine is None:  # given up inside: the plan is gone, replan next time round
                 continue
@@ -210,10 +220,12 @@ class Executive:
             if routine.step is not None:
                 plans.finished(routine.step)
                 if not plans.steps and self.goal_reached(belief):
+                    self.step_kind = "act"
                     return Action(ActionKind.STOP), plans.record("goal reached", replanned)
                 if not plans.holds(*self.planning_view(belief)):  # the belief changed what the rest relied on
                     replanned = self.replan(belief) or replanned
                     plans.last_signature = current
+        self.step_kind = "recover"
         return Action(ActionKind.ROTATE_LEFT), plans.record("idle: turning to look around", replanned)
 
     def replan(self, belief: Belief) -> bool:
@@ -299,3 +311,18 @@ class Executive:
                     return Action(ActionKind.LOOK_DOWN if pose.horizon < 30.0 - 1e-6 else ActionKind.LOOK_UP)
             return routine.primitive
         return None
+
+
+def step_kind(routine: Routine, action: Action) -> str:
+    """What ``action``, the next of ``routine``, is for (``ogamus.agent.loop.STEP_KINDS``)."""
+    if action.kind is ActionKind.STOP:
+        return "act"
+    if routine.step is None:  # not the plan's: exploring, walking nearer (a success distance), setting down
+        if routine.label.startswith("explore"):
+            return "explore"
+        return "approach" if routine.label.startswith("approach") else "recover"
+    if routine.primitive is not None and action.kind is routine.primitive.kind:
+        return "act"
+    if routine.failures > 0 or routine.second_looks > 0:  # after a failed action, or a doubt before a PickUp
+        return "recover"
+    return "approach"

@@ -16,7 +16,15 @@ from ogamus.agent.routines import Routine, RoutineKind
 from ogamus.core.classes import OPENABLE, PICKUPABLE, RECEPTACLE
 from ogamus.core.errors import guarded
 from ogamus.core.types import Action, ActionKind, Atom, Belief, ObjectBelief, Observation
-from ogamus.mapping import EXPLORERS, Explorer, NavigationGoal, OccupancyMap, look_around_actions
+from ogamus.mapping import (
+    EXPLORERS,
+    Candidate,
+    Explorer,
+    GoalDirectedExplorer,
+    NavigationGoal,
+    OccupancyMap,
+    look_around_actions,
+)
 from ogamus.planning import PlanStep
 
 # a plan step compiled into a routine; the flag says it is an inspection while exploring
@@ -34,6 +42,8 @@ class Exploration:
         self.rng = np.random.default_rng([config.seed, zlib.crc32(episode.encode())])
         self.inspected: set[str] = set()  # furniture looked at (or into) while exploring
         self.set_down_tried: set[str] = set()
+        self.close_views: dict[str, int] = {}  # receptacle -> steps it was in view from near by
+        self.near_view = config.executive.near_view
 
     def use_explorer(self, config: AgentConfig) -> None:
         """Explore with ``config``'s explorer from now on. It starts fresh: goals an earlier explorer marked
@@ -50,12 +60,48 @@ class Exploration:
     def unreachable(self, goal: NavigationGoal) -> None:
         self.explorer.mark_unreachable(goal)
 
+    def observe(self, belief: Belief, observation: Observation) -> None:
+        """Count the receptacles in view from near by this step: a goal-directed explorer expects less on a
+        surface it has already looked at closely."""
+        if not isinstance(self.explorer, GoalDirectedExplorer):
+            return
+        pose = observation.pose
+        for o in belief.objects:
+            if (o.cls in RECEPTACLE and Atom("viewing", (o.id,)) in belief.state
+                    and math.dist(o.position[:2], (pose.x, pose.y)) <= self.near_view):
+                self.close_views[o.id] = self.close_views.get(o.id, 0) + 1
+
+    def candidates(self, belief: Belief, confirmed: Sequence[ObjectBelief]) -> list[Candidate]:
+        """The furniture an inspection may still find a missing small goal object on or in."""
+        return [
+            Candidate(o.id, o.cls, o.position, closed=self._closed(o, belief),
+                      close_views=self.close_views.get(o.id, 0))
+            for o in confirmed
+            if o.cls in RECEPTACLE and o.id not in self.inspected and not self.ledger.left_out(o.id)
+            and not (self._closed(o, belief) and belief.holding is not None)
+        ]
+
+    @staticmethod
+    def _closed(o: ObjectBelief, belief: Belief) -> bool:
+        return o.cls in OPENABLE and Atom("open", (o.id,)) not in belief.state
+
     def routine(self, belief: Belief, observation: Observation, confirmed: Sequence[ObjectBelief],
                 missing: set[str]) -> Routine:
         """The next exploration routine while the goal's classes ``missing`` are not found (or no plan
         reaches the goal with what was found)."""
-        goal = guarded("explorer", self.explorer_name, observation.step,
-                        lambda: self.explorer.next_goal(self.grid, belief, observation.pose, self.rng))
+        explorer = self.explorer
+        small = frozenset(missing & PICKUPABLE)
+        if isinstance(explorer, GoalDirectedExplorer) and small:
+            candidates = self.candidates(belief, confirmed)
+            choice = guarded("explorer", self.explorer_name, observation.step,
+                             lambda: explorer.choose(self.grid, belief, observation.pose, self.rng, small,
+                                                     candidates))
+            if isinstance(choice, Candidate):
+                return self._inspect(choice.object_id, choice.closed, belief)
+            goal = choice
+        else:
+            goal = guarded("explorer", self.explorer_name, observation.step,
+                           lambda: self.explorer.next_goal(self.grid, belief, observation.pose, self.rng))
         if goal is None or goal.label.startswith("random"):
             # the map holds no frontier: small goal objects may still sit unseen on or in furniture
             inspect = self.receptacle_to_inspect(belief, observation, confirmed, missing)
@@ -105,10 +151,13 @@ class Exploration:
         if not candidates:
             return None
         nearest = min(candidates, key=lambda o: math.dist(o.position[:2], (pose.x, pose.y)))
-        self.inspected.add(nearest.id)
-        routine = self.compile_step(PlanStep("open" if closed(nearest) else "inspect", (nearest.id,)), belief, True)
+        return self._inspect(nearest.id, closed(nearest), belief)
+
+    def _inspect(self, object_id: str, closed: bool, belief: Belief) -> Routine:
+        self.inspected.add(object_id)
+        routine = self.compile_step(PlanStep("open" if closed else "inspect", (object_id,)), belief, True)
         routine.step = None  # exploration, not part of a plan
-        routine.label = f"explore: inspect {nearest.id}"
+        routine.label = f"explore: inspect {object_id}"
         return routine
 
 

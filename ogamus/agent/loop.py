@@ -42,6 +42,8 @@ class AgentOutcome:
     final_observation: Observation
     final_belief: Belief
     stage_seconds: Mapping[str, float] = field(default_factory=dict)  # wall time per stage, for benchmarks
+    # steps by what they were for (``STEP_KINDS``), for a policy that says (the baselines do not)
+    step_kinds: Mapping[str, int] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -54,6 +56,13 @@ class Decision:
     grid: GridSnapshot | None = None  # the map, when it changed at this step
     plan: PlanRecord | None = None
     navigation: NavigationRecord | None = None
+    kind: str = ""  # what the step is for, one of STEP_KINDS; "" when the policy does not say
+
+
+# what a step of the OGAMUS agent is for: exploring (frontiers, inspections of furniture while a goal object is
+# missing), approaching an object of the plan, acting on it (the manipulation, Stop), recovering (retries after
+# a failed action, second looks, setting a carried object down, turning while idle)
+STEP_KINDS: tuple[str, ...] = ("explore", "approach", "act", "recover")
 
 
 class StageClock:
@@ -112,9 +121,12 @@ def run_loop(
     stopped, reason = False, "budget"
     steps = 0
     clock = StageClock()
+    kinds: dict[str, int] = {}
     for t in range(spec.max_steps):
         decision = policy.decide(t, observation, clock)
         belief = decision.belief
+        if decision.kind:
+            kinds[decision.kind] = kinds.get(decision.kind, 0) + 1
         with clock("environment"):
             next_observation, result = env.step(decision.action)
         policy.after(decision.action, result)
@@ -132,4 +144,5 @@ def run_loop(
         if decision.action.kind is ActionKind.STOP:
             stopped, reason = True, "stop"
             break
-    return AgentOutcome(steps, stopped, reason, policy.planner_calls, observation, belief, dict(clock.seconds))
+    return AgentOutcome(steps, stopped, reason, policy.planner_calls, observation, belief, dict(clock.seconds),
+                        kinds)

@@ -36,6 +36,7 @@ class Routine:
     failures: int = 0
     viewpoint: bool = False  # goal is a chosen standing point, not a disk round the target
     second_looks: int = 0  # new views taken before a PickUp because the target was in doubt
+    steps: int = 0  # low-level actions it has given so far
 
 
 # the low-level action of each manipulating abstract action of the shipped domains

@@ -151,6 +151,8 @@ def score_episode(
     metrics: dict[str, Any] = dict(score.summary())
     if audit is not None:
         metrics.update(audit.metrics())
+    for kind, count in outcome.step_kinds.items():  # where the steps went (the OGAMUS agent says)
+        metrics[f"steps_{kind}"] = float(count)
     if goal.variable_types() and len(goal.variable_types()) == 1:
         metrics["success_robothor"] = float(success and _robothor_success(goal, truth))
     return EpisodeResult(

@@ -147,13 +147,16 @@ class RowConfig:
     def data_digests(self) -> dict[str, str]:
         """Digests of the files (weights) the row's plug-ins read: retrained weights make new results."""
         from ogamus.belief.predictors import PREDICTORS
+        from ogamus.mapping import EXPLORERS
         from ogamus.perception.detectors import DETECTORS
 
         if not self.perceives:
             return {}
         cfg = self.agent_config
         found = {"detector": DETECTORS.data_digest(cfg.detector, cfg.detector_args),
-                 "predictor": PREDICTORS.data_digest(cfg.predictor, cfg.predictor_args)}
+                 "predictor": PREDICTORS.data_digest(cfg.predictor, cfg.predictor_args),
+                 # the semantic explorer's priors table (explorers without data files digest as None)
+                 "explorer": EXPLORERS.data_digest(cfg.explorer, cfg.explorer_args)}
         return {k: v for k, v in found.items() if v is not None}
 
     def to_dict(self) -> dict[str, Any]:

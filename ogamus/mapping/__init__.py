@@ -25,17 +25,25 @@ from ogamus.mapping.navigation import (
 )
 from ogamus.mapping.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap
 from ogamus.mapping.search import Cell, astar, path_length, reachable_mask
+from ogamus.mapping.semantic import (
+    Candidate,
+    GoalDirectedExplorer,
+    SemanticExplorer,
+    SemanticExplorerConfig,
+)
 
 __all__ = [
     "EXPLORERS",
     "FREE",
     "OCCUPIED",
     "UNKNOWN",
+    "Candidate",
     "Cell",
     "Explorer",
     "ExplorerConfig",
     "FrontierExplorer",
     "FrontierExplorerConfig",
+    "GoalDirectedExplorer",
     "GoalUnreachable",
     "MapConfig",
     "MappingError",
@@ -47,6 +55,8 @@ __all__ = [
     "OccupancyMap",
     "RandomExplorer",
     "RandomExplorerConfig",
+    "SemanticExplorer",
+    "SemanticExplorerConfig",
     "astar",
     "face_target",
     "goal_region",

@@ -35,6 +35,10 @@ class MapConfig:
     miss_log_odds: float = -0.4  # evidence added by a ray passing through a cell (once per frame)
     min_log_odds: float = -2.0
     max_log_odds: float = 3.5
+    # the line the agent's centre travelled stays traversable for planning, unless a collision was found on it:
+    # an obstacle seen later beside it (an opened drawer, a chair leg) inflated over a passage the agent
+    # has physically used walled it into a pocket where every goal had "no path"
+    trust_travelled: bool = True
 
     def __post_init__(self) -> None:
         problems: list[str] = []

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -289,7 +289,20 @@ class FrontierExplorer(_ExplorerBase):
             return NavigationGoal(pose.x, pose.y, cfg.goal_radius, look_around=True, label="look around")
         goal = self._frontier_goal(grid_map, pose)
         if goal is None and cfg.fallback_random:
-            goal = self._fallback._random_goal(grid_map, pose, rng, label="random (no frontier left)")
+            goal = self._fallback_goal(grid_map, pose, rng)
+        return goal
+
+    def _fallback_goal(self, grid_map: OccupancyMap, pose: Pose, rng: np.random.Generator) -> NavigationGoal | None:
+        """A random reachable cell once no frontier is left. It asks for a look around only where none was
+        done before: boxed into a corner of the map, the agent turned full circles in one place for a hundred
+        steps, each showing what the last one had."""
+        goal = self._fallback._random_goal(grid_map, pose, rng, label="random (no frontier left)")
+        if goal is None or not goal.look_around:
+            return goal
+        radius = self.config.revisit_radius
+        if any(math.hypot(goal.x - x, goal.y - y) < radius for x, y in (*self._looked_from, *self._issued)):
+            return replace(goal, look_around=False)
+        self._looked_from.append((goal.x, goal.y))
         return goal
 
     def frontier_clusters(self, grid_map: OccupancyMap, pose: Pose) -> list[tuple[float, tuple[float, float], int]]:

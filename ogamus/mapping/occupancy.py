@@ -64,6 +64,8 @@ class OccupancyMap:
         self._log_odds = np.zeros((rows, cols), np.float32)
         self._observed = np.zeros((rows, cols), np.bool_)
         self._blocked = np.zeros((rows, cols), np.bool_)
+        self._travelled = np.zeros((rows, cols), np.bool_)  # cells the agent's centre passed over
+        self._last_position: tuple[float, float] | None = None
         self._state = np.full((rows, cols), UNKNOWN, np.int8)
         self._version = 0
         self._inflated: tuple[int, BoolGrid] | None = None
@@ -187,6 +189,8 @@ class OccupancyMap:
         trav = ~self.inflated_mask()
         if not unknown_is_free:
             trav &= self._state == FREE
+        if self.config.trust_travelled:
+            trav |= self._travelled & ~self._blocked
         if free_around is not None:
             trav |= self._escape_cells(free_around[0], free_around[1], trav)
         return trav
@@ -232,6 +236,17 @@ class OccupancyMap:
         self._log_odds[r, c] = self.config.max_log_odds
         return self._refresh_state(slice(r, r + 1), slice(c, c + 1))
 
+    def _travel(self, x: float, y: float) -> None:
+        """The segment from the previous update's position to ``(x, y)``: cells the agent's centre crossed."""
+        last = self._last_position
+        self._last_position = (x, y)
+        x0, y0 = last if last is not None else (x, y)
+        n = max(1, math.ceil(math.hypot(x - x0, y - y0) / (0.5 * self.config.resolution)))
+        for k in range(n + 1):
+            cell = self.world_to_cell(x0 + (x - x0) * k / n, y0 + (y - y0) * k / n)
+            if self.contains(cell):
+                self._travelled[cell] = True
+
     def update(self, depth: NDArray[np.floating], intrinsics: Intrinsics, pose: Pose) -> bool:
         """Integrate one depth frame seen from camera ``pose`` (map frame); True if any cell changed state.
 
@@ -245,6 +260,7 @@ class OccupancyMap:
             )
         cfg = self.config
         res = cfg.resolution
+        self._travel(pose.x, pose.y)
         table = self._ray_table(intrinsics)
         step = cfg.pixel_stride
         sampled = depth_arr[step // 2 :: step, step // 2 :: step].reshape(-1).astype(np.float64)

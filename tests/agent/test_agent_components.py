@@ -195,3 +195,38 @@ def test_the_agents_steps_say_what_the_navigator_thought(env: HouseholdEnv) -> N
     from ogamus.core.types import NavigationRecord
 
     assert NavigationRecord.from_dict(first.to_dict()) == first
+
+
+def test_every_step_of_the_agent_says_what_it_was_for(env: HouseholdEnv) -> None:
+    """The split of an episode's steps into exploring, approaching, acting and recovering covers every step;
+    the random baseline does not say."""
+    from ogamus.agent.loop import STEP_KINDS
+
+    apple_on_pot = EpisodeSpec("kinds-test", "on", SceneSpec("kitchen", 0), "(exists (?o1 - apple ?o2 - pot) "
+                               "(on ?o1 ?o2))", "on", (3.525, 3.975, 0.0), 180.0, max_steps=25)  # train_on's first
+    for explorer in ("frontier", "semantic"):
+        outcome = Agent(AgentConfig(explorer=explorer)).run(env, apple_on_pot)
+        assert set(outcome.step_kinds) <= set(STEP_KINDS)
+        assert sum(outcome.step_kinds.values()) == outcome.steps
+        assert outcome.step_kinds.get("explore", 0) > 0  # the goal objects are not in view at the start
+    random = RandomAgent(RandomAgentConfig(actions=("RotateLeft",))).run(env, SPEC)
+    assert random.step_kinds == {}
+
+
+def test_the_step_kind_of_a_routine_action() -> None:
+    from ogamus.agent.executive import step_kind
+    from ogamus.agent.routines import Routine, RoutineKind
+    from ogamus.planning import PlanStep
+
+    pick = Action(ActionKind.PICK_UP, (1.0, 0.0, 0.9), "apple_0")
+    step = PlanStep("pickup", ("apple_0",))
+    routine = Routine("(pickup apple_0)", step, RoutineKind.PRIMITIVE, primitive=pick)
+    assert step_kind(routine, Action(ActionKind.MOVE_AHEAD)) == "approach"
+    assert step_kind(routine, pick) == "act"
+    routine.failures = 1
+    assert step_kind(routine, Action(ActionKind.MOVE_AHEAD)) == "recover"
+    assert step_kind(Routine("explore: inspect fridge_0", None, RoutineKind.NAVIGATE),
+                     Action(ActionKind.OPEN, (0.0, 0.0, 1.0), "fridge_0")) == "explore"
+    assert step_kind(Routine("set down apple_0 on table_0", None, RoutineKind.PRIMITIVE),
+                     Action(ActionKind.ROTATE_LEFT)) == "recover"
+    assert step_kind(routine, Action(ActionKind.STOP)) == "act"

@@ -123,6 +123,22 @@ def test_traversable_inflates_obstacles_and_chooses_about_unknown() -> None:
     assert grid.traversable(unknown_is_free=False)[grid.start_cell]
 
 
+def test_the_line_the_agent_travelled_stays_traversable_unless_it_collided_there() -> None:
+    blind = np.zeros((INTRINSICS.height, INTRINSICS.width), np.float32)  # no valid depth: only the motion counts
+    for trust in (True, False):
+        grid = OccupancyMap(MapConfig(trust_travelled=trust))
+        grid.update(blind, INTRINSICS, Pose(0.0, 0.0, 1.5, 0.0, 0.0))
+        grid.update(blind, INTRINSICS, Pose(0.5, 0.0, 1.5, 0.0, 0.0))
+        grid.mark_blocked(0.25, 0.15)  # seen later beside the passage: its inflation covers the line
+        assert grid.traversable()[grid.world_to_cell(0.25, 0.0)] is np.bool_(trust)
+        assert not grid.traversable()[grid.world_to_cell(0.35, 0.1)]  # beside the line: inflated as before
+    grid = OccupancyMap()
+    grid.update(blind, INTRINSICS, Pose(0.0, 0.0, 1.5, 0.0, 0.0))
+    grid.update(blind, INTRINSICS, Pose(0.5, 0.0, 1.5, 0.0, 0.0))
+    grid.mark_blocked(0.3, 0.0)  # a collision on the line itself: the passage is closed now
+    assert not grid.traversable()[grid.world_to_cell(0.3, 0.0)]
+
+
 def test_an_agent_inside_an_inflation_may_step_away_but_not_closer() -> None:
     grid = OccupancyMap()
     grid.mark_blocked(0.3, 0.0)
