@@ -41,7 +41,10 @@ class ActionCompiler:
             target = None
         if target is None:
             return Routine(label, step, RoutineKind.PRIMITIVE)  # nothing to do in the world: effects are symbolic
-        radius = approach_radius(target, camera_height, self.approach_distance, exploring, self.config)
+        # a small thing is approached nearer, to be detected; once that failed (no path into the small disk
+        # round a phone in a counter's corner), from as far as close_to allows
+        radius = approach_radius(target, camera_height, self.approach_distance, exploring, self.config,
+                                 small=target.id not in self.ledger.failed_from)
         goal = NavigationGoal(target.position[0], target.position[1], radius, face=target.position)
         # after a failure, try from another side: what hid the object or kept it out of reach may not be there
         viewpoint = self.other_viewpoint(target, standing_at) if target.id in self.ledger.failed_from else None
@@ -98,7 +101,7 @@ class ActionCompiler:
 
 
 def approach_radius(target: ObjectBelief, camera_height: float, limit: float, exploring: bool = False,
-                    config: ExecutiveConfig = DEFAULTS) -> float:
+                    config: ExecutiveConfig = DEFAULTS, small: bool = True) -> float:
     """How near (horizontally, at most ``limit``) the agent must stand to ``target`` for ``close_to``.
 
     close_to is measured from the camera to the object's position (on its seen surface, below its top): a
@@ -108,13 +111,14 @@ def approach_radius(target: ObjectBelief, camera_height: float, limit: float, ex
     Other things, and furniture inspected while exploring, keep the box top: the position rule for them
     too measured worse on `on` and, for the inspections, on objnav.
     Never nearer than 0.5 m (the agent would stand in the furniture), except for a small thing,
-    which a metre away covers too few pixels to be detected."""
+    which a metre away covers too few pixels to be detected (``small``: False once that nearer approach
+    failed, since reaching it at all comes first)."""
     reference = target.position[2]
     if (exploring or target.cls not in OPENABLE) and target.bounds is not None:
         reference = target.bounds[1][2]
     below = max(0.0, camera_height - reference)
     radius = min(limit, max(0.5, math.sqrt(max(0.0, config.close_enough**2 - below**2))))
-    if (target.bounds is not None
+    if (small and target.bounds is not None
             and max(np.subtract(target.bounds[1][:2], target.bounds[0][:2])) < config.small_object):
         radius = min(radius, config.small_approach)
     return radius

@@ -48,14 +48,15 @@ class ExecutiveConfig:
     # metres: a receptacle in view this near counts as looked at closely (a goal-directed explorer expects
     # less on it); close_to holds within 1.5 m
     near_view: float = 1.5
-    # low-level actions one plan step aimed at an object may take (approach, facing, retries) before the object
-    # is blamed and the agent turns to another instance or to exploring: an instance out of reach on the
-    # current map, or never in view from where the agent arrives, may not cost the episode its budget
-    steps_per_approach: int = 45
+    # low-level actions a plan step's approach to an object may take without its path getting 0.25 m shorter
+    # before the object is blamed and the agent turns to another instance or to
+    # exploring: an instance the agent circles round, out of reach on the current map, may not cost the
+    # episode its budget. (A flat cap of 45 actions per approach gave up a tomato that a long detour reached.)
+    steps_without_progress: int = 30
 
     def __post_init__(self) -> None:
         counts = ("unseen_arrivals_to_give_up", "failures_to_leave_out", "blocked_moves_factor", "routines_per_step",
-                  "steps_per_approach")
+                  "steps_without_progress")
         for name in counts:
             if getattr(self, name) < 1:
                 raise ConfigError(f"executive.{name} must be >= 1, got {getattr(self, name)}")

@@ -201,11 +201,11 @@ class Executive:
             if self.routine is None:
                 self.routine = self.next_routine(belief, observation)
             routine = self.routine
-            if (routine.step is not None and routine.target_id is not None
-                    and routine.steps >= self.rules.steps_per_approach):
-                self.give_up(routine, f"{routine.steps} steps without getting it done")
-                continue
             action = self.routine_action(routine, belief, observation)
+            if action is not None and routine.step is not None and routine.target_id is not None \
+                    and self._stalled(routine):
+                self.give_up(routine, f"{routine.stalled} steps without getting nearer")
+                continue
             if action is not None:
                 routine.steps += 1
                 self.step_kind = step_kind(routine, action)
@@ -227,6 +227,20 @@ class Executive:
                     plans.last_signature = current
         self.step_kind = "recover"
         return Action(ActionKind.ROTATE_LEFT), plans.record("idle: turning to look around", replanned)
+
+    def _stalled(self, routine: Routine) -> bool:
+        """Whether ``routine``'s approach has gone ``steps_without_progress`` actions without shortening the
+        navigator's path to its goal by 0.25 m (the path, not the straight line: a detour round a table first
+        leads away). Steps without a path this step (facing, acting) do not count."""
+        nav = self.navigation
+        if nav is None or not nav.path or nav.target_id != routine.target_id:
+            return False
+        remaining = sum(math.dist(a, b) for a, b in zip(nav.path, nav.path[1:], strict=False))
+        if remaining < routine.nearest - 0.25:
+            routine.nearest, routine.stalled = remaining, 0
+        else:
+            routine.stalled += 1
+        return routine.stalled >= self.rules.steps_without_progress
 
     def replan(self, belief: Belief) -> bool:
         """Plan now; False when there was nothing to plan for (the plan book says why)."""

@@ -37,6 +37,8 @@ class Routine:
     viewpoint: bool = False  # goal is a chosen standing point, not a disk round the target
     second_looks: int = 0  # new views taken before a PickUp because the target was in doubt
     steps: int = 0  # low-level actions it has given so far
+    nearest: float = float("inf")  # the shortest path to its goal it has had so far (metres)
+    stalled: int = 0  # actions since that path last got 0.25 m shorter
 
 
 # the low-level action of each manipulating abstract action of the shipped domains

@@ -230,3 +230,41 @@ def test_the_step_kind_of_a_routine_action() -> None:
     assert step_kind(Routine("set down apple_0 on table_0", None, RoutineKind.PRIMITIVE),
                      Action(ActionKind.ROTATE_LEFT)) == "recover"
     assert step_kind(routine, Action(ActionKind.STOP)) == "act"
+
+
+def test_an_approach_whose_path_stops_getting_shorter_is_given_up_after_the_configured_steps() -> None:
+    from ogamus.agent.executive import Executive
+    from ogamus.agent.routines import Routine, RoutineKind
+    from ogamus.core.types import NavigationRecord
+    from ogamus.planning import PlanStep
+
+    goal = Goal.parse("(exists (?o1 - apple ?o2 - plate) (on ?o1 ?o2))")
+    spec = EpisodeSpec("stall-test", "on", SceneSpec("kitchen", 0), str(goal), "on", (0.0, 0.0, 0.0), 0.0)
+    config = AgentConfig(executive=ExecutiveConfig(steps_without_progress=3))
+    executive = Executive(config, PLANNERS.create("fast-downward"), load_domain("on"), goal, spec)
+    routine = Routine("(pickup apple_0)", PlanStep("pickup", ("apple_0",)), RoutineKind.NAVIGATE,
+                      target_id="apple_0")
+
+    def path(length: float) -> NavigationRecord:
+        return NavigationRecord(path=((0.0, 0.0), (length, 0.0)), target_id="apple_0")
+
+    executive.navigation = path(4.0)
+    assert not executive._stalled(routine)  # the first path sets the mark
+    executive.navigation = path(3.9)  # 0.1 m shorter is no progress yet
+    assert not executive._stalled(routine) and not executive._stalled(routine)
+    executive.navigation = path(3.5)  # 0.5 m shorter: progress, the count starts again
+    assert not executive._stalled(routine) and routine.stalled == 0
+    executive.navigation = path(5.0)  # a detour found: longer
+    assert [executive._stalled(routine) for _ in range(3)] == [False, False, True]
+    executive.navigation = None  # facing or acting: no path, nothing counted
+    assert not executive._stalled(routine)
+
+
+def test_a_small_thing_whose_near_approach_failed_is_approached_from_farther() -> None:
+    from ogamus.agent.compiler import approach_radius
+
+    phone = ObjectBelief("cellphone_0", "cellphone", (1.0, 0.0, 0.9), (0.1, 0.1, 0.02), 3, 1.0, 0, 3,
+                         bounds=((0.95, -0.05, 0.89), (1.05, 0.05, 0.91)))
+    near = approach_radius(phone, 1.5, 1.0)
+    far = approach_radius(phone, 1.5, 1.0, small=False)
+    assert near == ExecutiveConfig().small_approach and far == 1.0
