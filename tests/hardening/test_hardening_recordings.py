@@ -141,6 +141,7 @@ def live_copies(source: tuple[Path, list[StepRecord]], tmp_path_factory: pytest.
     with EpisodeWriter(live, info) as writer:
         for flushed in range(STEPS):
             if flushed in (0, 1, 5, 11):
+                writer.sync()  # steps are written beside the caller: the last one may still be in flight
                 copies.append((live.read_bytes(), flushed))
                 reader = EpisodeReader(live)  # the file as it is being written
                 assert [s.step for s in reader] == list(range(flushed)) and reader.recovered

@@ -43,7 +43,24 @@ def weights(dataset: Path, tmp_path_factory: pytest.TempPathFactory) -> dict[str
 
     root = tmp_path_factory.mktemp("weights")
     config = TrainConfig(epochs=1, seed=0, batch_size=16, width=4, progress=False)
-    return {kind: _train(train, kind, dataset, root, config) for kind in ("open", "on", "detector")}
+    files = {kind: _train(train, kind, dataset, root, config) for kind in ("open", "on", "detector")}
+    _ask_about_every_openable(files["open"])
+    return files
+
+
+def _ask_about_every_openable(path: Path) -> None:
+    """The fixture's short episodes show few openables both open and closed, so training names few as the
+    classifier's; the predictor's tests ask it about every openable (the fridge of the contract beliefs)."""
+    import json
+
+    import torch
+
+    from ogamus.core.classes import OPENABLE
+
+    blob = torch.load(path, map_location="cpu", weights_only=True)
+    blob["meta"]["openable"] = sorted(OPENABLE)
+    torch.save(blob, path)
+    path.with_suffix(".json").write_text(json.dumps(blob["meta"], indent=1, sort_keys=True) + "\n")
 
 
 def _train(train: object, kind: str, dataset: Path, root: Path, config: object) -> Path:
