@@ -46,26 +46,34 @@ def test_a_detector_names_its_outputs_by_its_own_class_list() -> None:
     assert ModelClasses.current().names == CLASSES
 
 
-def test_the_shipped_weights_know_fewer_classes_load_and_report_only_those() -> None:
+def test_the_shipped_detector_and_its_second_stage_know_the_whole_catalog() -> None:
     import ogamus.learning  # noqa: F401  (registers 'learned')
     from ogamus.perception.detectors import DETECTORS
 
-    meta = json.loads((WEIGHTS / "detector.json").read_text())
-    known = set(meta["classes"])
-    assert known < set(CLASSES)
     detector = DETECTORS.create("learned")
     assert isinstance(detector, LearnedDetector)
-    assert set(detector.classes.names) == known
-    assert detector.second is not None and set(detector.second.classes.names) == known
+    assert detector.classes.names == CLASSES
+    assert detector.second is not None and detector.second.classes.names == CLASSES
+
+
+def test_weights_that_know_fewer_classes_load_and_report_only_those(tmp_path: Path) -> None:
+    import ogamus.learning  # noqa: F401  (registers 'learned')
     from ogamus.core.types import SceneSpec
+    from ogamus.learning.checkpoints import save_checkpoint
+    from ogamus.learning.models import CenterNetDetector
+    from ogamus.perception.detectors import DETECTORS
     from ogamus.sim.env import HouseholdEnv
 
+    known = ["fridge", "countertop", "apple"]  # an older catalog's few classes, in its own order
+    torch.manual_seed(0)
+    save_checkpoint(tmp_path / "few.pt", "detector", CenterNetDetector(len(known), width=4),
+                    {"classes": known, "score_threshold": 0.0})
+    detector = DETECTORS.create("learned", weights=str(tmp_path / "few.pt"), classifier="none", score_threshold=0.0)
+    assert isinstance(detector, LearnedDetector) and detector.classes.names == tuple(known)
     with HouseholdEnv() as env:
         obs = env.reset_scene(SceneSpec("kitchen", 2000))
-        new = {o.type for o in env.scene.objects} - known
-        assert new, "kitchen 2000 has types the shipped weights never saw"
         found = detector.detect(obs)
-    assert {d.cls for d in found} <= known
+    assert found and {d.cls for d in found} <= set(known)
 
 
 def test_the_shipped_open_classifier_is_asked_only_about_what_it_was_trained_on() -> None:
@@ -76,8 +84,8 @@ def test_the_shipped_open_classifier_is_asked_only_about_what_it_was_trained_on(
     predictor = PREDICTORS.create("learned")
     assert isinstance(predictor, LearnedPredictor)
     meta = json.loads((WEIGHTS / "open.json").read_text())
-    # the openables its training crops showed both open and closed, not every openable the catalog has
-    assert predictor.open_classes.openable == frozenset(meta["openable"]) < OPENABLE
+    # the openables its training crops showed both open and closed (today every openable of the catalog)
+    assert predictor.open_classes.openable == frozenset(meta["openable"]) <= OPENABLE
     assert all(c in predictor.open_classes for c in OPENABLE)  # known as classes, asked only about some
 
 
