@@ -40,7 +40,8 @@ def bench_record(args: argparse.Namespace, frames: Iterable[StepRecord] | None =
     height, width = records[0].observation.rgb.shape[:2]
 
     with tempfile.TemporaryDirectory(prefix="ogamus-bench-record-") as tmp:
-        recorder = EpisodeRecorder(tmp, run_config={"bench": "record", "seed": seed})
+        # in this process: what encoding and writing a step cost (the agent's process sees only the hand-over)
+        recorder = EpisodeRecorder(tmp, run_config={"bench": "record", "seed": seed}, separate_process=False)
         recorder.open()
         started = time.perf_counter()
         recorder.on_episode_start(episode_info)
@@ -64,7 +65,8 @@ def bench_record(args: argparse.Namespace, frames: Iterable[StepRecord] | None =
     warm = per_step[1:] or per_step
     mean_ms = statistics.fmean(warm)
     return {
-        "frames": source, "steps": len(records), "image": f"{width}x{height}", "layout": layouts[0], "seed": seed,
+        "frames": source, "writer": "in-process", "steps": len(records), "image": f"{width}x{height}",
+        "layout": layouts[0], "seed": seed,
         "file_bytes": size, "bytes_per_step": round(size / len(records)),
         "bytes_per_step_budget": BYTES_BUDGET, "within_size_budget": size / len(records) <= BYTES_BUDGET,
         "ms_per_step": round(mean_ms, 3), "ms_per_step_first": round(per_step[0], 3),

@@ -24,6 +24,7 @@ from typing import Any
 from ogamus.core import EpisodeInfo, EpisodeResult, RecordingError, StepRecord
 from recorder import codec
 from recorder import topics as T
+from recorder.process import ProcessEpisodeWriter, WriterProcess
 from recorder.writer import DEFAULT_CHUNK_SIZE, DEFAULT_JPEG_QUALITY, EpisodeWriter, describe_exception
 
 
@@ -50,7 +51,8 @@ class EpisodeRecorder:
 
     def __init__(self, directory: str | os.PathLike[str], *, run_config: Mapping[str, Any],
                  jpeg_quality: int = DEFAULT_JPEG_QUALITY, record_ground_truth: bool = True,
-                 code_version: str | None = None, chunk_size: int = DEFAULT_CHUNK_SIZE) -> None:
+                 code_version: str | None = None, chunk_size: int = DEFAULT_CHUNK_SIZE,
+                 separate_process: bool = True) -> None:
         if not isinstance(jpeg_quality, int) or not 1 <= jpeg_quality <= 100:
             raise ValueError(f"jpeg_quality must be an integer in [1, 100], got {jpeg_quality!r}")
         self.directory = Path(directory)
@@ -61,7 +63,9 @@ class EpisodeRecorder:
         self.chunk_size = chunk_size
         self._entries: list[dict[str, Any]] = []
         self._session_files: set[str] = set()
-        self._writer: EpisodeWriter | None = None
+        # encoding and writing in a child process keep the agent's own step time (see recorder.process)
+        self._process = WriterProcess() if separate_process else None
+        self._writer: EpisodeWriter | ProcessEpisodeWriter | None = None
         self._entry: dict[str, Any] | None = None
         self._opened = False
         self.last_file: Path | None = None  # the file of the latest episode started
@@ -89,7 +93,15 @@ class EpisodeRecorder:
             self._adopt(self.manifest_path)
         self._opened = True
         self._write_manifest()
+        if self._process is not None:
+            self._process.start()  # it imports while the caller builds its first scene
         return self
+
+    def writer_start_seconds(self) -> float:
+        """Wait for the writer process to be up; the seconds that took (0 without one). A benchmark calls it
+        before timing, so that the one-off start-up is reported apart from the per-step cost."""
+        self.open()
+        return 0.0 if self._process is None else self._process.ping()
 
     def _adopt(self, path: Path) -> None:
         try:
@@ -118,10 +130,14 @@ class EpisodeRecorder:
 
     def close(self) -> None:
         """Abort an episode left open (no ``on_episode_end``) and write the manifest."""
-        if self._writer is not None:
-            self.abort("the recorder was closed before the episode ended")
-        if self._opened:
-            self._write_manifest()
+        try:
+            if self._writer is not None:
+                self.abort("the recorder was closed before the episode ended")
+            if self._opened:
+                self._write_manifest()
+        finally:
+            if self._process is not None:
+                self._process.close()
 
     # ------------------------------------------------------------------ Observer
     def on_episode_start(self, info: EpisodeInfo) -> None:
@@ -135,8 +151,11 @@ class EpisodeRecorder:
                                  f"this run as {name}; episode names must be unique within a run")
         if self.code_version is None:
             self.code_version = info.code_version
-        writer = EpisodeWriter(self.directory / name, info, jpeg_quality=self.jpeg_quality,
-                               record_ground_truth=self.record_ground_truth, chunk_size=self.chunk_size)
+        options: dict[str, Any] = {"jpeg_quality": self.jpeg_quality, "record_ground_truth": self.record_ground_truth,
+                                   "chunk_size": self.chunk_size}
+        writer: EpisodeWriter | ProcessEpisodeWriter = (
+            EpisodeWriter(self.directory / name, info, **options) if self._process is None
+            else ProcessEpisodeWriter(self._process, self.directory / name, info, **options))
         writer.open()
         self._writer = writer
         self._session_files.add(name)
@@ -190,7 +209,7 @@ class EpisodeRecorder:
                 entry["abort_reason"] = reason
         self._write_manifest()
 
-    def _require_episode(self, what: str) -> EpisodeWriter:
+    def _require_episode(self, what: str) -> EpisodeWriter | ProcessEpisodeWriter:
         if self._writer is None:
             raise RecordingError(f"{what} without an open episode: call on_episode_start first")
         return self._writer

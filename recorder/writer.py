@@ -148,10 +148,6 @@ class StepEncoder:
         ns = codec.time_ns(record.time)
         obs = record.observation
         k = obs.intrinsics
-        for what, shape in (("rgb", obs.rgb.shape[:2]), ("depth", obs.depth.shape[:2])):
-            if tuple(shape) != (k.height, k.width):
-                raise RecordingError(f"step {record.step}: observation.{what} is {shape[0]}x{shape[1]} (HxW) but the "
-                                     f"intrinsics describe {k.height}x{k.width}")
         step = record.step
         out: list[tuple[str, bytes]] = []
         if k != self.calibration:
@@ -185,6 +181,41 @@ class StepEncoder:
         return out
 
 
+def check_frame(record: StepRecord) -> None:
+    """The frame's images must have the size its intrinsics describe."""
+    obs = record.observation
+    k = obs.intrinsics
+    for what, shape in (("rgb", obs.rgb.shape[:2]), ("depth", obs.depth.shape[:2])):
+        if tuple(shape) != (k.height, k.width):
+            raise RecordingError(f"step {record.step}: observation.{what} is {shape[0]}x{shape[1]} (HxW) but the "
+                                 f"intrinsics describe {k.height}x{k.width}")
+
+
+class StepOrder:
+    """The checks every writer makes before it takes a step: indices increase, simulation time does not go
+    back, the frame has its intrinsics' size. ``index`` is (step, log_time) of every step taken."""
+
+    def __init__(self) -> None:
+        self.index: list[tuple[int, int]] = []
+
+    def check(self, record: StepRecord) -> int:
+        """The step's log time in nanoseconds, once the step passed every check."""
+        if not isinstance(record.step, int) or not 0 <= record.step <= MAX_SEQUENCE:
+            raise RecordingError(f"step index must be an integer in [0, 2^32), got {record.step!r}")
+        if self.index and record.step <= self.index[-1][0]:
+            raise RecordingError(f"step indices must increase: got step {record.step} after {self.index[-1][0]}")
+        ns = codec.time_ns(record.time)
+        last = self.index[-1][1] if self.index else 0
+        if ns < last:
+            raise RecordingError(f"simulation time must not go back: step {record.step} at {record.time} s comes "
+                                 f"after {last / 1e9} s")
+        check_frame(record)
+        return ns
+
+    def take(self, step: int, ns: int) -> None:
+        self.index.append((step, ns))
+
+
 def truth_boxes(objects: Sequence[GTObject]) -> tuple[tuple[str, str, Vec3, Vec3], ...]:
     """What ``/scene/ground_truth`` shows of the true objects (it is written again only when this changed)."""
     return tuple((o.id, o.type, o.aabb_min, o.aabb_max) for o in objects)
@@ -200,7 +231,8 @@ class EpisodeWriter:
     ``open()`` (or entering the ``with``) creates the file and writes the episode metadata;
     ``write_step`` checks and encodes one step and hands it to the writer's thread, which adds and flushes
     it while the caller goes on (one step in flight at most: a kill loses no more than that step; ``sync``
-    waits for it); ``finish(result)`` writes the result, the step index, the summary and the footer;
+    waits for it); ``recorder.process`` runs one of these in a child process, so that the encoding leaves
+    the agent's process too; ``finish(result)`` writes the result, the step index, the summary and the footer;
     ``abort(reason)`` does the same with an aborted result. Leaving the ``with`` on an exception aborts,
     leaving it normally without ``finish`` closes the file with no result (status ``incomplete``).
     """
@@ -220,8 +252,7 @@ class EpisodeWriter:
         self._encoder = StepEncoder(jpeg_quality, record_ground_truth)
         self._file: IO[bytes] | None = None
         self._sink: McapSink | None = None
-        self._index: list[tuple[int, int]] = []  # (step, log_time) of every step written
-        self._last_time = 0
+        self._order = StepOrder()  # (step, log_time) of every step written
         # compression and writing run beside the caller (zstd and the file write release the GIL)
         self._thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="ogamus-recorder")
         self._pending: Future[None] | None = None
@@ -260,7 +291,7 @@ class EpisodeWriter:
 
     @property
     def steps_written(self) -> int:
-        return len(self._index)
+        return len(self._order.index)
 
     @property
     def is_open(self) -> bool:
@@ -269,14 +300,7 @@ class EpisodeWriter:
     # ------------------------------------------------------------------ writing
     def write_step(self, record: StepRecord) -> None:
         sink = self._require_open("write_step")
-        if not isinstance(record.step, int) or not 0 <= record.step <= MAX_SEQUENCE:
-            raise RecordingError(f"step index must be an integer in [0, 2^32), got {record.step!r}")
-        if self._index and record.step <= self._index[-1][0]:
-            raise RecordingError(f"step indices must increase: got step {record.step} after {self._index[-1][0]}")
-        ns = codec.time_ns(record.time)
-        if ns < self._last_time:
-            raise RecordingError(f"simulation time must not go back: step {record.step} at {record.time} s comes "
-                                 f"after {self._last_time / 1e9} s")
+        ns = self._order.check(record)
         messages = self._encoder.encode(record)  # everything that can fail on bad data fails here
         self._drain()  # at most one step in flight: a kill loses no more than that one
         self._pending = self._thread.submit(self._commit, sink, messages, ns, record.step)
@@ -284,8 +308,7 @@ class EpisodeWriter:
         truth = record.observation.ground_truth
         if truth is not None and self._encoder.record_ground_truth:
             self._encoder.truth_boxes = truth_boxes(truth.objects)
-        self._index.append((record.step, ns))
-        self._last_time = ns
+        self._order.take(record.step, ns)
 
     def sync(self) -> None:
         """Return once every step handed to ``write_step`` is in the file (flushed), or raise its error."""
@@ -306,7 +329,7 @@ class EpisodeWriter:
             try:
                 pending.result()
             except Exception as exc:
-                raise RecordingError(f"{self.path}: writing step {self._index[-1][0]} failed: "
+                raise RecordingError(f"{self.path}: writing step {self._order.index[-1][0]} failed: "
                                      f"{describe_exception(exc)}") from exc
 
     def finish(self, result: EpisodeResult | None = None) -> None:
@@ -344,7 +367,7 @@ class EpisodeWriter:
         try:
             if result is not None:
                 sink.metadata(T.METADATA_RESULT, result)
-            sink.metadata(T.METADATA_STEPS, steps_metadata(self._index))
+            sink.metadata(T.METADATA_STEPS, steps_metadata(self._order.index))
             sink.finish()
         finally:
             stream.close()

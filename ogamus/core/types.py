@@ -17,10 +17,11 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field
+import operator
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field, fields
 from enum import StrEnum
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,6 +30,19 @@ from ogamus.core.errors import ActionError
 
 Vec3 = tuple[float, float, float]
 Box = tuple[int, int, int, int]
+C = TypeVar("C")
+
+
+def pickled_by_fields(cls: type[C]) -> type[C]:
+    """Pickle a frozen dataclass as its constructor and field values: half the time of the default (a state
+    dict per instance), which counts where a step record crosses to the recorder's process every step."""
+    values = operator.attrgetter(*(f.name for f in fields(cls)))  # type: ignore[arg-type]
+
+    def reduce(self: C) -> tuple[Callable[..., C], tuple[Any, ...]]:
+        return cls, values(self)
+
+    cls.__reduce__ = reduce  # type: ignore[assignment,method-assign]
+    return cls
 
 
 # --------------------------------------------------------------------------- camera and pose
@@ -131,6 +145,7 @@ def _rotation_rows(yaw_degrees: float, horizon_degrees: float) -> tuple[tuple[fl
 # --------------------------------------------------------------------------- symbols
 
 
+@pickled_by_fields
 @dataclass(frozen=True, order=True)
 class Atom:
     """A ground atom such as ``(on tomato_1 pan_2)``."""
@@ -161,6 +176,7 @@ class Atom:
 # --------------------------------------------------------------------------- ground truth
 
 
+@pickled_by_fields
 @dataclass(frozen=True)
 class GTObject:
     """One simulator object as ground truth sees it (map frame)."""
@@ -350,6 +366,7 @@ class Detection:
                          None if d.get("mask_id") is None else int(d["mask_id"]))
 
 
+@pickled_by_fields
 @dataclass(frozen=True)
 class ObjectBelief:
     """An anchored object: a symbol (``id``) with its estimated features in the map frame."""

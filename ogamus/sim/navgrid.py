@@ -152,7 +152,8 @@ class NavGrid:
                 if nd < dist[n]:
                     dist[n] = nd
                     heapq.heappush(heap, (nd, n))
-        return (dist * self.resolution).reshape(rows, cols)
+        metres: NDArray[np.float64] = (dist * self.resolution).reshape(rows, cols)
+        return metres
 
     def geodesic(self, x: float, y: float, targets: NDArray[np.bool_]) -> float:
         """Shortest path length (metres) from (x, y) to the nearest target cell; ``inf`` if none is reachable."""

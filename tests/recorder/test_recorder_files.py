@@ -32,7 +32,7 @@ def test_size_per_step_within_budget(recording: Path, episode: Episode) -> None:
 
 def test_unknown_major_version_is_refused(episode: Episode, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(T, "FORMAT_VERSION", "2.0")
-    path = record_episode(tmp_path / "v2", episode)
+    path = record_episode(tmp_path / "v2", episode, separate_process=False)  # the patch is in this process
     monkeypatch.setattr(T, "FORMAT_VERSION", "1.0")
     with pytest.raises(UnsupportedFormatError, match=r"format version '2.0' is not readable") as caught:
         EpisodeReader(path).info  # noqa: B018
@@ -42,7 +42,7 @@ def test_unknown_major_version_is_refused(episode: Episode, tmp_path: Path, monk
 def test_newer_minor_version_reads_with_a_note(episode: Episode, tmp_path: Path,
                                                monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(T, "FORMAT_VERSION", "1.7")
-    path = record_episode(tmp_path / "v17", episode)
+    path = record_episode(tmp_path / "v17", episode, separate_process=False)
     monkeypatch.setattr(T, "FORMAT_VERSION", "1.0")
     reader = EpisodeReader(path)
     assert len(list(reader)) == len(episode.records)

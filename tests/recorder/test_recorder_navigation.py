@@ -64,7 +64,7 @@ def test_a_format_1_0_file_reads_with_no_navigation(episode: Episode, tmp_path: 
     monkeypatch.setattr(StepEncoder, "encode", lambda self, record: [
         (topic, data) for topic, data in encode(self, record) if topic not in NEW_IN_1_1])
     monkeypatch.setattr(T, "FORMAT_VERSION", "1.0")
-    path = record_episode(tmp_path / "v10", episode)
+    path = record_episode(tmp_path / "v10", episode, separate_process=False)  # the patch is in this process
     monkeypatch.undo()
     reader = EpisodeReader(path)
     assert reader.format_version == "1.0" and not set(NEW_IN_1_1) & set(reader.topics())
