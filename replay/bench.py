@@ -44,6 +44,9 @@ def bench_replay(args: argparse.Namespace) -> dict[str, Any]:
                           "source_bytes": source.stat().st_size,
                           "output_bytes": (root / f"{label}.same.mcap").stat().st_size}
         source = root / "gt+gt.mcap"
+        start = time.perf_counter()  # the first export imports the Rerun SDK (about a second): timed apart
+        export_rrd(source, root / "cold.rrd", compare=root / "gt+gt.swap.mcap")
+        out["export_rrd_first_s"] = round(time.perf_counter() - start, 3)
         start = time.perf_counter()
         export_rrd(source, root / "ep.rrd", compare=root / "gt+gt.swap.mcap")
         out["export_rrd_compare_s"] = round(time.perf_counter() - start, 3)
@@ -68,8 +71,9 @@ def bench_replay(args: argparse.Namespace) -> dict[str, Any]:
         {"what": f"replay of {POOL_EPISODES} recordings, 2 spawned workers (their start-up included)",
          "measured": round(speed_up, 2), "unit": "x in-process", "reference": "free cores bound it",
          "target": 1.8, "met": speed_up >= 1.8},
-        {"what": "Rerun export (with a comparison)", "measured": out["export_rrd_compare_steps_per_s"],
-         "unit": "steps/s", "target": EXPORT_TARGET, "met": out["export_rrd_compare_steps_per_s"] >= EXPORT_TARGET},
+        {"what": "Rerun export (with a comparison), SDK loaded", "measured": out["export_rrd_compare_steps_per_s"],
+         "unit": "steps/s", "reference": f"first export {out['export_rrd_first_s']} s with the SDK's import",
+         "target": EXPORT_TARGET, "met": out["export_rrd_compare_steps_per_s"] >= EXPORT_TARGET},
     ]
     return out
 

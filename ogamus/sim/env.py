@@ -61,6 +61,7 @@ def _normalise_yaw(yaw: float) -> float:
 
 
 TOUCH_SLACK = 0.03  # metres
+DROP_HEIGHT = 0.6  # a Put lands on a surface at most this far below its point (the agent aims at most 0.6 m up)
 
 
 class HouseholdEnv:
@@ -389,12 +390,51 @@ class HouseholdEnv:
         visible = [int(c) for c in candidates if self._pixels[c] > 0]
         pool = visible or [int(c) for c in candidates]
         # a point on a small thing often lies a few millimetres outside its box (it was measured on the
-        # visible surface) while inside the box of the furniture it stands on: the small thing is meant
+        # visible surface) while inside the box of the furniture it stands on: the thing resting on the other
+        # is meant; of things side by side, the nearer (a vase, not the soap bottle 3 cm from it)
         containing = [c for c in pool if d[c] <= TOUCH_SLACK]
         if containing:
-            volume = np.prod(hi - lo, axis=1)
-            return min(containing, key=lambda c: (float(volume[c]), c)), ""
+            resting = set(containing)
+            leaves = [c for c in containing if not resting & set(state.descendants(c))]
+            return min(leaves or containing, key=lambda c: (float(d[c]), c)), ""
         return min(pool, key=lambda c: (float(d[c]), c)), ""
+
+    def _surface_below(self, point: NDArray[np.float64], allowed: NDArray[np.bool_]) -> tuple[int, int]:
+        """The receptacle (and surface, -1 for its own choice) a thing let go at ``point`` lands on: the first
+        one met straight below the point, among the receptacles meant by it (within the target tolerance, not
+        hidden) — a usable surface whose rectangle holds the point's x, y, or a receptacle whose box holds them
+        and whose top lies below the point (a pan on a burner is met before the burner), at most
+        ``DROP_HEIGHT`` below (or ``TOUCH_SLACK`` above). Nothing below the point: the usable surface
+        horizontally nearest it (within the target tolerance: a point by the edge of a table). (-1, -1) when
+        there is none. A point above a sink's basin means the basin, though it lies inside the sink's box; a
+        point above a side table beside a bed means the table, though the bed's box is nearer."""
+        state, _ = self._require()
+        lo, hi = state.boxes()
+        d = distance_to_boxes(point, lo, hi)
+        px, py, pz = (float(v) for v in point)
+        tolerance = self.config.target_tolerance
+        best: tuple[float, float, int, int] | None = None
+
+        def consider(off: float, height: float, r: int, k: int) -> None:
+            nonlocal best
+            key = (off, height, r, k)
+            if -TOUCH_SLACK <= height <= DROP_HEIGHT and off <= tolerance and (best is None or key < best):
+                best = key
+
+        for r in np.flatnonzero((d <= tolerance) & allowed):
+            r = int(r)
+            if state.is_hidden(r):
+                continue
+            if lo[r, 0] <= px <= hi[r, 0] and lo[r, 1] <= py <= hi[r, 1]:
+                consider(0.0, pz - float(hi[r, 2]), r, -1)
+            surfaces = state.models[r].surfaces
+            for k in state.models[r].usable_surfaces():
+                lx, ly, lz = state.surface_frame(r, k).inverse_apply(px, py, pz)
+                surface = surfaces[k]
+                consider(math.hypot(max(0.0, abs(lx - surface.center[0]) - surface.half[0]),
+                                    max(0.0, abs(ly - surface.center[1]) - surface.half[1])),
+                         lz - surface.center[2], r, k)
+        return (-1, -1) if best is None else (best[2], best[3])
 
     def _check_reach(self, i: int, verb: str) -> str:
         state, _ = self._require()
@@ -429,7 +469,10 @@ class HouseholdEnv:
         allowed[held] = False
         for k in state.descendants(held):
             allowed[k] = False
-        r, reason = self._choose(point, allowed, "receptacle")
+        r, below = self._surface_below(point, allowed)
+        reason = ""
+        if r < 0:
+            r, reason = self._choose(point, allowed, "receptacle")
         if r < 0:
             return ActionResult.failed(f"Put failed: {reason}")
         problem = self._check_reach(r, f"put {state.ids[held]} on")
@@ -441,7 +484,8 @@ class HouseholdEnv:
         held_yaw = state.world(held).yaw
         surfaces = state.models[r].surfaces
         order = sorted(state.models[r].usable_surfaces(),
-                       key=lambda k: (abs(state.surface_frame(r, k).z + surfaces[k].center[2] - point[2]), k))
+                       key=lambda k: (k != below, abs(state.surface_frame(r, k).z + surfaces[k].center[2] - point[2]),
+                                      k))
         for k in order:
             frame = state.surface_frame(r, k)
             lx, ly, _ = frame.inverse_apply(float(point[0]), float(point[1]), float(point[2]))

@@ -29,6 +29,7 @@ import numpy as np
 from ogamus.core.classes import CLASSES, CONTAINER, OPENABLE, PICKUPABLE, RECEPTACLE
 from ogamus.core.data import TASK_SETS, resolve_shipped
 from ogamus.core.errors import ConfigError, SceneError, TaskFileError
+from ogamus.core.object_types import object_type
 from ogamus.core.schemas import TASK_SET_SCHEMA, schema_problems
 from ogamus.core.types import EpisodeSpec, SceneSpec
 from ogamus.sim.goals import goal_type_problems
@@ -306,8 +307,9 @@ def _candidates(task: str, facts: _SceneFacts, reach: np.ndarray) -> list[tuple[
         return [(cls,) for cls in sorted(OPENABLE) if cls in good]
     pairs: list[tuple[str, ...]] = []
     for a_cls in sorted(PICKUPABLE):
+        hosts = set(object_type(a_cls).hosts)  # the receptacles the catalog (AI2-THOR's lists) puts it on
         for r_cls in sorted(RECEPTACLE - CONTAINER):
-            if a_cls == r_cls or a_cls not in good or r_cls not in good:
+            if a_cls == r_cls or a_cls not in good or r_cls not in good or r_cls not in hosts:
                 continue
             already = any(state.parent[a] >= 0 and state.types[state.parent[a]] == r_cls and not state.inside(a)
                           for a in facts.instances(a_cls))
