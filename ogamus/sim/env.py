@@ -421,8 +421,7 @@ class HouseholdEnv:
             if -TOUCH_SLACK <= height <= DROP_HEIGHT and off <= tolerance and (best is None or key < best):
                 best = key
 
-        for r in np.flatnonzero((d <= tolerance) & allowed):
-            r = int(r)
+        for r in (int(i) for i in np.flatnonzero((d <= tolerance) & allowed)):
             if state.is_hidden(r):
                 continue
             if lo[r, 0] <= px <= hi[r, 0] and lo[r, 1] <= py <= hi[r, 1]:
