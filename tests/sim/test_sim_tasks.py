@@ -95,7 +95,7 @@ def test_goals_use_the_reference_syntax(shipped: dict[str, list[EpisodeSpec]]) -
     }
     for name, episodes in shipped.items():
         for e in episodes:
-            expected = forms if name.startswith("test_") or "robothor" in name else earlier
+            expected = earlier if name.startswith("test120_") else forms  # suite quick's files keep theirs
             assert e.goal == expected[e.task].format(*goal_types(e.goal)), name
 
 
