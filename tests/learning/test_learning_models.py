@@ -214,7 +214,12 @@ def test_fine_tuning_starts_from_the_given_checkpoint(kind: str, weights: dict[s
     # a learning rate of 1e-9 leaves the weights where the checkpoint had them (a fresh model's are elsewhere;
     # batch-norm running statistics move regardless, so only parameters are compared)
     assert before.keys() == after.keys()
-    assert all(torch.allclose(before[k], after[k], atol=1e-6) for k in before)
+    if kind == "open":  # the decision threshold chosen on validation is folded into the last bias: undo it
+        threshold = meta["val_metrics"]["open"]["decision_threshold"]
+        after["head.3.bias"] = after["head.3.bias"] + math.log(threshold / (1.0 - threshold))
+    bad = [(k, float((before[k] - after[k]).abs().max())) for k in before
+           if not torch.allclose(before[k], after[k], atol=1e-6)]
+    assert not bad, bad
 
 
 def test_fine_tuning_from_another_kind_fails_clearly(weights: dict[str, Path], dataset: Path, tmp_path: Path) -> None:

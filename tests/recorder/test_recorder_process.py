@@ -8,11 +8,11 @@ import pickle
 from pathlib import Path
 
 import pytest
+from recorder_helpers import Episode, assert_same_step, record_episode
 
 from ogamus.core import Atom, RecordingError
 from recorder import EpisodeReader, EpisodeRecorder
 from recorder.process import ProcessEpisodeWriter, WriterProcess, WriterProcessError
-from tests.recorder.recorder_helpers import Episode, assert_same_step, record_episode
 
 
 def test_the_process_writes_what_the_in_process_writer_writes(tmp_path: Path, episode: Episode) -> None:
