@@ -23,6 +23,9 @@ MAX_GROWTH_PER_STEP = 64 * 1024
 def test_rss_per_step_stays_flat_over_a_100_step_episode() -> None:
     sampler = RssSampler()
     with HouseholdEnv(SimConfig()) as env:
+        # a first, short episode pays what a process pays once (lazy imports, the planner's first call, caches
+        # filling): in a fresh test worker that alone measured up to 100 KiB a step; a leak is what stays
+        run_episode(Agent(AgentConfig()), env, long_episode(30), [])
         result = run_episode(Agent(AgentConfig()), env, long_episode(100), [sampler])
     assert result.steps == 100 and len(sampler.samples) == 100
     assert sampler.slope() < MAX_GROWTH_PER_STEP, f"{sampler.slope() / 1024:.1f} KiB per step"
