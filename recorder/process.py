@@ -31,6 +31,7 @@ from recorder.writer import (
     DEFAULT_CHUNK_SIZE,
     DEFAULT_JPEG_QUALITY,
     StepOrder,
+    check_writer_options,
     describe_exception,
     episode_metadata,
 )
@@ -188,10 +189,7 @@ class ProcessEpisodeWriter:
                  jpeg_quality: int = DEFAULT_JPEG_QUALITY, record_ground_truth: bool = True,
                  chunk_size: int = DEFAULT_CHUNK_SIZE,
                  extra_metadata: Sequence[tuple[str, Mapping[str, str]]] = ()) -> None:
-        if not isinstance(jpeg_quality, int) or not 1 <= jpeg_quality <= 100:
-            raise ValueError(f"jpeg_quality must be an integer in [1, 100], got {jpeg_quality!r}")
-        if chunk_size < 1024:
-            raise ValueError(f"chunk_size must be at least 1024 bytes (one step per chunk), got {chunk_size}")
+        check_writer_options(jpeg_quality, chunk_size)
         self.process = process
         self.path = Path(path)
         self.info = info

@@ -191,6 +191,14 @@ def check_frame(record: StepRecord) -> None:
                                  f"intrinsics describe {k.height}x{k.width}")
 
 
+def check_writer_options(jpeg_quality: int, chunk_size: int) -> None:
+    """What every episode writer takes: a JPEG quality in [1, 100], chunks of at least 1 KiB."""
+    if not isinstance(jpeg_quality, int) or not 1 <= jpeg_quality <= 100:
+        raise ValueError(f"jpeg_quality must be an integer in [1, 100], got {jpeg_quality!r}")
+    if chunk_size < 1024:
+        raise ValueError(f"chunk_size must be at least 1024 bytes (one step per chunk), got {chunk_size}")
+
+
 class StepOrder:
     """The checks every writer makes before it takes a step: indices increase, simulation time does not go
     back, the frame has its intrinsics' size. ``index`` is (step, log_time) of every step taken."""
@@ -241,10 +249,7 @@ class EpisodeWriter:
                  jpeg_quality: int = DEFAULT_JPEG_QUALITY, record_ground_truth: bool = True,
                  chunk_size: int = DEFAULT_CHUNK_SIZE,
                  extra_metadata: Sequence[tuple[str, Mapping[str, str]]] = ()) -> None:
-        if not isinstance(jpeg_quality, int) or not 1 <= jpeg_quality <= 100:
-            raise ValueError(f"jpeg_quality must be an integer in [1, 100], got {jpeg_quality!r}")
-        if chunk_size < 1024:
-            raise ValueError(f"chunk_size must be at least 1024 bytes (one step per chunk), got {chunk_size}")
+        check_writer_options(jpeg_quality, chunk_size)
         self.path = Path(path)
         self.info = info
         self.extra_metadata = [(name, dict(record)) for name, record in extra_metadata]  # e.g. a branch's origin
