@@ -3,7 +3,7 @@
 Encoding a step (JSON, protobuf, PNG-like depth and mask, JPEG) is pure Python and holds the GIL, so a writer
 thread cannot take it off the agent's path. ``WriterProcess`` starts ``python -m recorder.process`` once and
 keeps it for every episode of a recorder; ``ProcessEpisodeWriter`` has ``EpisodeWriter``'s interface and sends
-it each step as one pickle over a pipe (about half a millisecond for a 224 x 224 step) while the child runs a
+it each step as one pickle over a pipe (about 700 KB and 2 ms for a 224 x 224 step) while the child runs a
 real ``EpisodeWriter``. Crash safety is the in-process writer's: one step in flight at most (``write_step``
 waits for the child to have written the step before it sends the next one; ``sync`` waits for the last), so a
 SIGKILL of the agent loses no more than that step. A child whose parent died reads the end of its pipe and
@@ -111,10 +111,6 @@ class WriterProcess:
         began = time.perf_counter()
         self.call("waiting for the writer process", "ping")
         return time.perf_counter() - began
-
-    @property
-    def running(self) -> bool:
-        return self._child is not None and self._child.poll() is None
 
     def send(self, what: str, *request: Any) -> None:
         """Send a request; its reply is read by the next ``reply`` (after the replies before it)."""

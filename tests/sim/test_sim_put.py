@@ -78,12 +78,9 @@ def test_every_on_pair_of_the_generator_lands_on_its_receptacle(layout: str) -> 
                     wrong.append(f"{state.ids[a]} put on {state.ids[r]} landed on {parent}")
             else:
                 failed.append(f"{state.ids[a]} on {state.ids[r]}: {result.reason}")
+            if state.held != a:  # put back where the scene had it, for the next pair
                 state.pick(a)
-            if state.held == a:
-                state.place(a, *home)
-            else:
-                state.pick(a)
-                state.place(a, *home)
+            state.place(a, *home)
         assert tested >= 0.8 * len(pairs), f"{layout}: only {tested} of {len(pairs)} pairs could be tried"
         assert not wrong, wrong
         assert len(failed) <= max(1, tested // 10), failed
