@@ -53,6 +53,13 @@ class ExecutiveConfig:
     # exploring: an instance the agent circles round, out of reach on the current map, may not cost the
     # episode its budget. (A flat cap of 45 actions per approach gave up a tomato that a long detour reached.)
     steps_without_progress: int = 30
+    # inspections while a small goal object is missing, once no frontier is left: only furniture whose type
+    # holds a missing class with at least this fraction of the chance of the class's likeliest host type
+    # (the semantic priors counted in the training scenes; 0: every receptacle), nearest first
+    inspect_likely: float = 0.1
+    # metres: a surface longer than this is looked at from the middle of each of its equal parts no longer
+    # than it (a credit card at the far end of a sofa looked at from its middle was never seen); 0: once
+    inspect_span: float = 1.2
 
     def __post_init__(self) -> None:
         counts = ("unseen_arrivals_to_give_up", "failures_to_leave_out", "blocked_moves_factor", "routines_per_step",
@@ -67,6 +74,10 @@ class ExecutiveConfig:
                      "small_approach", "put_clearance", "put_shift", "success_margin", "near_view"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"executive.{name} must be positive, got {getattr(self, name)}")
+        if not 0.0 <= self.inspect_likely <= 1.0:
+            raise ConfigError(f"executive.inspect_likely must be in [0, 1], got {self.inspect_likely}")
+        if self.inspect_span < 0.0:
+            raise ConfigError(f"executive.inspect_span must be >= 0 (0: look once), got {self.inspect_span}")
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 import zlib
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 
@@ -15,7 +15,8 @@ from ogamus.agent.ledger import FailureLedger
 from ogamus.agent.routines import Routine, RoutineKind
 from ogamus.core.classes import OPENABLE, PICKUPABLE, RECEPTACLE
 from ogamus.core.errors import guarded
-from ogamus.core.types import Action, ActionKind, Atom, Belief, ObjectBelief, Observation
+from ogamus.core.priors import SemanticPriors, load_priors
+from ogamus.core.types import Action, ActionKind, Atom, Belief, ObjectBelief, Observation, Vec3
 from ogamus.mapping import (
     EXPLORERS,
     Candidate,
@@ -44,6 +45,10 @@ class Exploration:
         self.set_down_tried: set[str] = set()
         self.close_views: dict[str, int] = {}  # receptacle -> steps it was in view from near by
         self.near_view = config.executive.near_view
+        self.rules = config.executive
+        self.looked_at: dict[str, list[Vec3]] = {}  # long surfaces: the parts looked at while exploring
+        self._priors: SemanticPriors | None = None  # read on the first inspection
+        self._host_types: frozenset[str] | None = None
 
     def use_explorer(self, config: AgentConfig) -> None:
         """Explore with ``config``'s explorer from now on. It starts fresh: goals an earlier explorer marked
@@ -135,8 +140,11 @@ class Exploration:
                               missing: set[str]) -> Routine | None:
         """While a small goal object is missing, look closely at furniture it may rest on, or open what may
         hide it. Only once the map holds no frontier: whatever stands in the open is seen sooner by
-        exploring than by opening every cabinet on the way."""
-        if not missing & PICKUPABLE:
+        exploring than by opening every cabinet on the way. Furniture of a type that rarely holds a missing
+        class in the training scenes waits until the likely hosts are done (``ExecutiveConfig.inspect_likely``);
+        a long surface is looked at part by part (``inspect_span``); nearest first."""
+        small = missing & PICKUPABLE
+        if not small:
             return None  # only small things hide on or in furniture
         pose = observation.pose
 
@@ -146,19 +154,88 @@ class Exploration:
         candidates = [
             o for o in confirmed
             if o.cls in RECEPTACLE and o.id not in self.inspected and not self.ledger.left_out(o.id)
-            and not (closed(o) and belief.holding is not None)
+            and (self.pending_parts(o) if not closed(o) else belief.holding is None)
         ]
-        if not candidates:
+        likely = [o for o in candidates if self.host_likelihood(o.cls, small) >= self.rules.inspect_likely]
+        options: list[tuple[float, ObjectBelief, Vec3 | None]] = []
+        for o in likely or candidates:
+            parts = [] if closed(o) else self.pending_parts(o)
+            if closed(o) or (len(parts) == 1 and not self.looked_at.get(o.id)):
+                options.append((math.dist(o.position[:2], (pose.x, pose.y)), o, None))
+            else:  # a long surface, or one whose box grew after it was looked at: the parts not seen near by
+                options.extend((math.dist(p[:2], (pose.x, pose.y)), o, p) for p in parts)
+        if not options:
             return None
-        nearest = min(candidates, key=lambda o: math.dist(o.position[:2], (pose.x, pose.y)))
-        return self._inspect(nearest.id, closed(nearest), belief)
+        _, nearest, part = min(options, key=lambda option: (option[0], option[1].id))
+        if part is None and closed(nearest):
+            return self._inspect(nearest.id, True, belief)
+        # an open surface is done when every part was looked at near by (its box may grow later)
+        self.looked_at.setdefault(nearest.id, []).append(nearest.position if part is None else part)
+        if part is None:
+            return self._inspect(nearest.id, False, belief, remember=False)
+        return self._inspect_part(nearest, part, belief)
 
-    def _inspect(self, object_id: str, closed: bool, belief: Belief) -> Routine:
-        self.inspected.add(object_id)
+    def host_likelihood(self, host: str, classes: Iterable[str]) -> float:
+        """How likely a ``host`` holds one of ``classes``, relative to each class's likeliest host type (1.0:
+        the likeliest), from the semantic priors' training-scene counts."""
+        priors = self.priors()
+        best = 0.0
+        for cls in classes:
+            top = max((priors.host_chance(cls, h) for h in self.host_types()), default=0.0)
+            if top > 0.0:
+                best = max(best, priors.host_chance(cls, host) / top)
+        return best
+
+    def priors(self) -> SemanticPriors:
+        if self._priors is None:
+            self._priors = load_priors()
+        return self._priors
+
+    def host_types(self) -> frozenset[str]:
+        if self._host_types is None:
+            self._host_types = frozenset(h for counts in self.priors().instances.values() for h in counts)
+        return self._host_types
+
+    def pending_parts(self, o: ObjectBelief) -> list[Vec3]:
+        """The parts of ``o``'s surface not looked at yet (``inspection_points``)."""
+        span = self.rules.inspect_span
+        done = self.looked_at.get(o.id, [])
+        if span <= 0.0:
+            return [] if done else [o.position]
+        return [p for p in inspection_points(o, span)
+                if not any(math.dist(p[:2], q[:2]) < 0.5 * span for q in done)]
+
+    def _inspect_part(self, o: ObjectBelief, point: Vec3, belief: Belief) -> Routine:
+        """Look at one part of a long surface from as near as an inspection of the whole stands."""
+        whole = self.compile_step(PlanStep("inspect", (o.id,)), belief, True)
+        radius = whole.goal.radius if whole.goal is not None else 1.0
+        goal = NavigationGoal(point[0], point[1], radius, face=point, label="inspect")
+        return Routine(f"explore: inspect {o.id} at ({point[0]:.2f}, {point[1]:.2f})", None, RoutineKind.NAVIGATE,
+                       goal=goal)
+
+    def _inspect(self, object_id: str, closed: bool, belief: Belief, *, remember: bool = True) -> Routine:
+        """Look at (or open) ``object_id``; ``remember``: never again this episode (else ``looked_at`` says)."""
+        if remember:
+            self.inspected.add(object_id)
         routine = self.compile_step(PlanStep("open" if closed else "inspect", (object_id,)), belief, True)
         routine.step = None  # exploration, not part of a plan
         routine.label = f"explore: inspect {object_id}"
         return routine
+
+
+def inspection_points(o: ObjectBelief, span: float) -> list[Vec3]:
+    """Where to look at ``o`` from: its position, or, for a surface whose estimated box is longer than ``span``,
+    the middles of the equal parts (each no longer than ``span``) along its long side."""
+    if o.bounds is None or span <= 0.0:
+        return [o.position]
+    lo, hi = o.bounds
+    dx, dy = hi[0] - lo[0], hi[1] - lo[1]
+    n = math.ceil(max(dx, dy) / span - 1e-9)
+    if n <= 1:
+        return [o.position]
+    if dx >= dy:
+        return [(lo[0] + (k + 0.5) / n * dx, o.position[1], o.position[2]) for k in range(n)]
+    return [(o.position[0], lo[1] + (k + 0.5) / n * dy, o.position[2]) for k in range(n)]
 
 
 def look_around(observation: Observation) -> list[Action]:

@@ -157,6 +157,8 @@ class RowConfig:
                  "predictor": PREDICTORS.data_digest(cfg.predictor, cfg.predictor_args),
                  # the semantic explorer's priors table (explorers without data files digest as None)
                  "explorer": EXPLORERS.data_digest(cfg.explorer, cfg.explorer_args)}
+        if cfg.executive.inspect_likely > 0.0:  # the inspections read the shipped priors table too
+            found["priors"] = EXPLORERS.data_digest("semantic", {})
         return {k: v for k, v in found.items() if v is not None}
 
     def to_dict(self) -> dict[str, Any]:

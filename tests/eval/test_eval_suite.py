@@ -157,6 +157,16 @@ def test_fingerprint_follows_the_weights_a_row_reads(tmp_path: Path) -> None:
     assert DETECTORS.data_digest("gt", {}) is None  # reads no files: nothing to follow
 
 
+def test_the_inspections_priors_table_is_in_the_ogamus_rows_data_digests(tmp_path: Path) -> None:
+    """The agent's inspections read the shipped priors table whatever the explorer, unless switched off."""
+    data = suite_data()
+    data["rows"][2]["executive"] = {"inspect_likely": 0.0}
+    rows = {r.name: r for r in load_suite(write_suite(tmp_path, rows=data["rows"])).rows}
+    noisy, gt = rows[data["rows"][1]["name"]], rows[data["rows"][2]["name"]]
+    assert "priors" in noisy.data_digests() and "priors" not in gt.data_digests()
+    assert rows[data["rows"][0]["name"]].data_digests() == {}  # the random agent reads nothing
+
+
 def test_quick_suite_is_the_paper_suite_on_the_shipped_test_sets() -> None:
     """quick: the paper suite's rows on the frozen 120-episode sets (test120) every earlier figure used."""
     quick, paper = load_suite("quick"), load_suite("paper")
