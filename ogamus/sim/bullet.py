@@ -35,6 +35,11 @@ FLOOR_COLORS = {
 WALL_COLOR = (0.93, 0.9, 0.84, 1.0)
 CEILING_COLOR = (0.97, 0.97, 0.97, 1.0)
 LIGHT_DIRECTION = (0.35, 0.55, 1.0)
+# metres the eye sits behind the camera pose along the optical axis. TinyRenderer divides by a vertex's depth
+# in the camera frame and never returns when that is exactly 0: the agent's 0.25 m moves from a start on the
+# scenes' 2.5 cm grid put the camera plane through a vertex of the scene (bedroom 1004, 0.5 m ahead of its open task's
+# start) and the frame took forever. Off the grid by 0.1 mm, no vertex lies in that plane.
+EYE_BEHIND = 1e-4
 
 _AXIS_QUATERNION = {
     Axis.Z: (0.0, 0.0, 0.0, 1.0),
@@ -159,7 +164,7 @@ class BulletScene:
     def camera_image(self, pose: Pose, fov: float, width: int, height: int, near: float, far: float) -> Any:
         """pybullet's own camera call, as ``render`` makes it: the floor ``ogamus bench sim`` compares a step with."""
         rot = pose.rotation()
-        eye = np.array(pose.position)
+        eye = np.array(pose.position) - EYE_BEHIND * rot[:, 2]
         target = eye + rot[:, 2]
         up = -rot[:, 1]
         view = self.client.computeViewMatrix(eye.tolist(), target.tolist(), up.tolist())

@@ -374,3 +374,20 @@ def test_without_ground_truth_the_observation_carries_none_and_actions_still_wor
         assert env.state.is_open(env.state.index[fridge])
     with pytest.raises(ConfigError, match="fov must be in"):
         SimConfig(fov=200.0)
+
+
+def test_a_camera_plane_through_a_vertex_of_the_scene_renders() -> None:
+    """TinyRenderer never returned from this frame (a vertex of the bedroom exactly in the camera's plane) until
+    the eye moved 0.1 mm behind the pose. The call holds the GIL, so only a child process can be timed out."""
+    import subprocess
+    import sys
+
+    code = ("from ogamus.core import SceneSpec; from ogamus.sim.env import HouseholdEnv\n"
+            "with HouseholdEnv() as env:\n"
+            "    obs = env.reset_scene(SceneSpec('bedroom', 1004), position=(1.775, 1.725, 0.0), yaw=0.0, horizon=0.0)\n"
+            "    print(obs.depth.shape, float(obs.depth.max()) > 0.0)\n")
+    try:
+        done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
+    except subprocess.TimeoutExpired:
+        pytest.fail("the frame did not render within 60 s")
+    assert "(224, 224) True" in done.stdout
