@@ -197,8 +197,15 @@ class Executive:
             plans.last_signature = current
             if replanned and plans.steps and exploring:
                 self.routine = None  # a plan beats exploring
+        explored = False  # an exploration routine ended in this loop
         for _ in range(self.rules.routines_per_step):  # a routine may finish at once: try the next, never forever
             if self.routine is None:
+                if explored and plans.need_plan:
+                    # the plan was dropped: between two exploration goals is when the agent is idle. Checked only
+                    # before the loop, it waited for an idle step that a chain of exploration goals never gives:
+                    # a mug whose approach once found no path was not planned for again in 127 steps
+                    replanned = self.replan(belief) or replanned
+                    plans.last_signature = current
                 self.routine = self.next_routine(belief, observation)
             routine = self.routine
             action = self.routine_action(routine, belief, observation)
@@ -213,6 +220,7 @@ class Executive:
             if self.routine is None:  # given up inside: the plan is gone, replan next time round
                 continue
             self.routine = None
+            explored = routine.step is None
             if routine.kind is RoutineKind.NAVIGATE and routine.target_id is not None and routine.step is not None:
                 if self.ledger.arrived(routine.target_id, belief, self.pose):
                     plans.message = f"gave up on {routine.target_id}: not in view on arrival"

@@ -1,8 +1,9 @@
 """Plan bookkeeping and the replanning rule.
 
 The planner (Fast Downward, ~0.13 s a call) is called only when the plan could have changed: at the
-start, after an abstract action ended (done or failed) and the rest of the plan no longer holds, and
-while exploring when the goal-relevant part of the belief changed (its ``signature``). Predicates that
+start, after an abstract action ended (done or failed) and the rest of the plan no longer holds, when an
+exploration goal ends after a plan was dropped, and while exploring when the goal-relevant part of the
+belief changed (its ``signature``). Predicates that
 change with every move (``close_to``, ``viewing``) are not part of the signature.
 """
 

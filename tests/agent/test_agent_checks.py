@@ -11,8 +11,19 @@ from typing import Any
 from ogamus.agent.compiler import approach_radius, pickup_doubt
 from ogamus.agent.config import AgentConfig, ExecutiveConfig
 from ogamus.agent.executive import Executive
+from ogamus.agent.replanning import signature
 from ogamus.agent.routines import Routine, RoutineKind
-from ogamus.core.types import Action, ActionKind, Atom, Belief, EpisodeSpec, ObjectBelief, Pose, SceneSpec
+from ogamus.core.types import (
+    Action,
+    ActionKind,
+    Atom,
+    Belief,
+    EpisodeSpec,
+    Intrinsics,
+    ObjectBelief,
+    Pose,
+    SceneSpec,
+)
 from ogamus.planning import PLANNERS, Goal, PlanStep, load_domain
 
 GOAL = "(exists (?o1 - cellphone ?o2 - bed) (on ?o1 ?o2))"
@@ -146,3 +157,21 @@ def test_an_exploration_opening_approaches_afresh_even_where_close_to_and_viewin
     assert routine.goal is not None
     assert routine.goal.radius == approach_radius(BOX, check.camera_height, limit, exploring=True)
     assert routine.goal.radius > approach_radius(BOX, check.camera_height, limit)
+
+
+def test_a_dropped_plan_is_planned_again_when_an_exploration_goal_ends() -> None:
+    """Exploration goals follow one another inside one step, so the agent is never idle at its start: a plan
+    given up on (an approach that found no path once) was not planned again while the agent explored."""
+    check = episode()
+    bed = ObjectBelief("bed_0", "bed", (2.0, 1.0, 0.4), (2.0, 1.6, 0.6), 9, 0.9, 0, 5)
+    phone = thing("cellphone_0", "cellphone", 4, None, position=(1.0, -1.0, 0.5))
+    seen = belief([phone, bed])
+    check.plans.drop("gave up on (get_close_and_look_at cellphone_0): no path")
+    check.plans.last_signature = signature(check.relevant(seen), seen)  # nothing new seen since
+    check.routine = Routine("explore: look around", None, RoutineKind.LOOK_AROUND)  # done: its turn is over
+    now = SimpleNamespace(pose=Pose(0.0, 0.0, 1.5, 0.0, 30.0), step=5, last_action=None,
+                          intrinsics=Intrinsics.from_fov(224, 224, 79.0))
+    _, record = check.decide(now, seen)
+    assert record.replanned and record.status == "solved"
+    assert check.routine is not None and check.routine.step is not None
+    assert check.routine.target_id == "cellphone_0"

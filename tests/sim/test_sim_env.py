@@ -384,7 +384,8 @@ def test_a_camera_plane_through_a_vertex_of_the_scene_renders() -> None:
 
     code = ("from ogamus.core import SceneSpec; from ogamus.sim.env import HouseholdEnv\n"
             "with HouseholdEnv() as env:\n"
-            "    obs = env.reset_scene(SceneSpec('bedroom', 1004), position=(1.775, 1.725, 0.0), yaw=0.0, horizon=0.0)\n"
+            "    obs = env.reset_scene(SceneSpec('bedroom', 1004), position=(1.775, 1.725, 0.0),\n"
+            "                          yaw=0.0, horizon=0.0)\n"
             "    print(obs.depth.shape, float(obs.depth.max()) > 0.0)\n")
     try:
         done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
