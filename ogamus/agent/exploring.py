@@ -48,7 +48,7 @@ class Exploration:
         self.rules = config.executive
         self.looked_at: dict[str, list[Vec3]] = {}  # long surfaces: the parts looked at while exploring
         self._priors: SemanticPriors | None = None  # read on the first inspection
-        self._host_types: frozenset[str] | None = None
+        self._likeliest: dict[str, float] = {}  # class -> chance of its likeliest host type
 
     def use_explorer(self, config: AgentConfig) -> None:
         """Explore with ``config``'s explorer from now on. It starts fresh: goals an earlier explorer marked
@@ -178,23 +178,17 @@ class Exploration:
     def host_likelihood(self, host: str, classes: Iterable[str]) -> float:
         """How likely a ``host`` holds one of ``classes``, relative to each class's likeliest host type (1.0:
         the likeliest), from the semantic priors' training-scene counts."""
-        priors = self.priors()
+        if self._priors is None:
+            self._priors = load_priors()
+        priors = self._priors
         best = 0.0
         for cls in classes:
-            top = max((priors.host_chance(cls, h) for h in self.host_types()), default=0.0)
+            if cls not in self._likeliest:
+                self._likeliest[cls] = max((priors.host_chance(cls, h) for h in priors.host_types), default=0.0)
+            top = self._likeliest[cls]
             if top > 0.0:
                 best = max(best, priors.host_chance(cls, host) / top)
         return best
-
-    def priors(self) -> SemanticPriors:
-        if self._priors is None:
-            self._priors = load_priors()
-        return self._priors
-
-    def host_types(self) -> frozenset[str]:
-        if self._host_types is None:
-            self._host_types = frozenset(h for counts in self.priors().instances.values() for h in counts)
-        return self._host_types
 
     def pending_parts(self, o: ObjectBelief) -> list[Vec3]:
         """The parts of ``o``'s surface not looked at yet (``inspection_points``)."""

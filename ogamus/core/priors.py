@@ -72,6 +72,11 @@ class SemanticPriors:
     def room_types(self) -> tuple[str, ...]:
         return tuple(sorted(self.rooms))
 
+    @property
+    def host_types(self) -> frozenset[str]:
+        """The receptacle types counted in some room type."""
+        return frozenset(h for counts in self.instances.values() for h in counts)
+
     # ------------------------------------------------------------------ chances
 
     def presence_chance(self, cls: str, room: str) -> float:

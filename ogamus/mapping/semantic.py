@@ -120,7 +120,7 @@ class SemanticExplorer(FrontierExplorer):
         self.config = cfg
         self.priors = priors_table if priors_table is not None else load_priors(cfg.priors or None)
         self.last_options: list[Option] = []
-        self._host_types = frozenset(h for counts in self.priors.instances.values() for h in counts)
+        self._host_types = self.priors.host_types
 
     # ------------------------------------------------------------------ the chances
 
