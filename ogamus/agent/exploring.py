@@ -44,7 +44,6 @@ class Exploration:
         self.inspected: set[str] = set()  # furniture looked at (or into) while exploring
         self.set_down_tried: set[str] = set()
         self.close_views: dict[str, int] = {}  # receptacle -> steps it was in view from near by
-        self.near_view = config.executive.near_view
         self.rules = config.executive
         self.looked_at: dict[str, list[Vec3]] = {}  # long surfaces: the parts looked at while exploring
         self._priors: SemanticPriors | None = None  # read on the first inspection
@@ -73,7 +72,7 @@ class Exploration:
         pose = observation.pose
         for o in belief.objects:
             if (o.cls in RECEPTACLE and Atom("viewing", (o.id,)) in belief.state
-                    and math.dist(o.position[:2], (pose.x, pose.y)) <= self.near_view):
+                    and math.dist(o.position[:2], (pose.x, pose.y)) <= self.rules.near_view):
                 self.close_views[o.id] = self.close_views.get(o.id, 0) + 1
 
     def candidates(self, belief: Belief, confirmed: Sequence[ObjectBelief]) -> list[Candidate]:
@@ -147,27 +146,25 @@ class Exploration:
         if not small:
             return None  # only small things hide on or in furniture
         pose = observation.pose
-
-        def closed(o: ObjectBelief) -> bool:
-            return o.cls in OPENABLE and Atom("open", (o.id,)) not in belief.state
-
-        candidates = [
-            o for o in confirmed
-            if o.cls in RECEPTACLE and o.id not in self.inspected and not self.ledger.left_out(o.id)
-            and (self.pending_parts(o) if not closed(o) else belief.holding is None)
-        ]
-        likely = [o for o in candidates if self.host_likelihood(o.cls, small) >= self.rules.inspect_likely]
-        options: list[tuple[float, ObjectBelief, Vec3 | None]] = []
-        for o in likely or candidates:
-            parts = [] if closed(o) else self.pending_parts(o)
-            if closed(o) or (len(parts) == 1 and not self.looked_at.get(o.id)):
-                options.append((math.dist(o.position[:2], (pose.x, pose.y)), o, None))
+        candidates: list[tuple[ObjectBelief, bool, list[Vec3]]] = []  # (furniture, closed, parts not looked at)
+        for o in confirmed:
+            if o.cls not in RECEPTACLE or o.id in self.inspected or self.ledger.left_out(o.id):
+                continue
+            shut = self._closed(o, belief)
+            parts = [] if shut else self.pending_parts(o)
+            if (belief.holding is None) if shut else parts:
+                candidates.append((o, shut, parts))
+        likely = [c for c in candidates if self.host_likelihood(c[0].cls, small) >= self.rules.inspect_likely]
+        options: list[tuple[float, ObjectBelief, bool, Vec3 | None]] = []
+        for o, shut, parts in likely or candidates:
+            if shut or (len(parts) == 1 and not self.looked_at.get(o.id)):
+                options.append((math.dist(o.position[:2], (pose.x, pose.y)), o, shut, None))
             else:  # a long surface, or one whose box grew after it was looked at: the parts not seen near by
-                options.extend((math.dist(p[:2], (pose.x, pose.y)), o, p) for p in parts)
+                options.extend((math.dist(p[:2], (pose.x, pose.y)), o, False, p) for p in parts)
         if not options:
             return None
-        _, nearest, part = min(options, key=lambda option: (option[0], option[1].id))
-        if part is None and closed(nearest):
+        _, nearest, shut, part = min(options, key=lambda option: (option[0], option[1].id))
+        if shut:
             return self._inspect(nearest.id, True, belief)
         # an open surface is done when every part was looked at near by (its box may grow later)
         self.looked_at.setdefault(nearest.id, []).append(nearest.position if part is None else part)
