@@ -461,6 +461,15 @@ class EpisodeReader:
               end_time: float | None = None, start_step: int | None = None,
               end_step: int | None = None) -> Iterator[StepRecord]:
         """The recorded steps as ``StepRecord``s; see the module docstring for what a topic filter leaves out."""
+        for record, _ in self.steps_with_messages(topics, start_time=start_time, end_time=end_time,
+                                                  start_step=start_step, end_step=end_step):
+            yield record
+
+    def steps_with_messages(self, topics: Iterable[str] | None = None, *, start_time: float | None = None,
+                            end_time: float | None = None, start_step: int | None = None,
+                            end_step: int | None = None) -> Iterator[tuple[StepRecord, Mapping[str, RecordedMessage]]]:
+        """``steps``, each with its raw messages by topic (what a replay copies byte for byte): one pass over
+        the file for both."""
         selected = self._topic_filter(topics)
         if selected is not None:
             selected = selected | frozenset(T.REQUIRED_TOPICS)
@@ -476,7 +485,8 @@ class EpisodeReader:
         if group and current is not None:
             yield from self._assembled(current, group)
 
-    def _assembled(self, step: int, group: Mapping[str, RecordedMessage]) -> Iterator[StepRecord]:
+    def _assembled(self, step: int, group: Mapping[str, RecordedMessage]
+                   ) -> Iterator[tuple[StepRecord, Mapping[str, RecordedMessage]]]:
         """The step, or nothing when a damaged chunk took part of it (that loss is already in ``problems``)."""
         source = self._load().source
         if isinstance(source, _IndexedSource) and source.damaged and not all(t in group for t in T.REQUIRED_TOPICS):
@@ -484,7 +494,7 @@ class EpisodeReader:
             if note not in self._load().problems:
                 self._load().problems.append(note)
             return
-        yield self._assemble(step, group)
+        yield self._assemble(step, group), group
 
     def __iter__(self) -> Iterator[StepRecord]:
         return self.steps()

@@ -135,6 +135,12 @@ def diff_beliefs(logged: Belief, replayed: Belief, truth: GroundTruth | None = N
         (str(a), old[a], new[a]) for a in sorted(set(old) & set(new))
         if abs(old[a] - new[a]) > PROBABILITY_TOLERANCE
     )
+    logged_score = replayed_score = None
+    if truth is not None:
+        logged_score = score_belief(logged, truth, min_sightings)
+        # a score reads the objects and the state only: a faithful replay's equal ones score the same
+        same = replayed.state == logged.state and replayed.objects == logged.objects
+        replayed_score = logged_score if same else score_belief(replayed, truth, min_sightings)
     return StepDiff(
         step=replayed.step if step is None else step,
         added=tuple((str(a), new[a]) for a in sorted(set(new) - set(old))),
@@ -145,8 +151,8 @@ def diff_beliefs(logged: Belief, replayed: Belief, truth: GroundTruth | None = N
         objects_appeared=tuple(sorted(new_ids - old_ids)),
         objects_vanished=tuple(sorted(old_ids - new_ids)),
         skipped=skipped,
-        logged_score=None if truth is None else score_belief(logged, truth, min_sightings),
-        replayed_score=None if truth is None else score_belief(replayed, truth, min_sightings),
+        logged_score=logged_score,
+        replayed_score=replayed_score,
     )
 
 

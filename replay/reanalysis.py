@@ -34,7 +34,7 @@ from ogamus.core.config import config_from_dict
 from ogamus.perception.geometry import GeometryConfig
 from ogamus.perception.pipeline import PerceptionPipeline, PipelineConfig
 from recorder import topics as T
-from recorder.reader import EpisodeReader
+from recorder.reader import EpisodeReader, RecordedMessage
 from replay.errors import MissingSensorsError, ReplayStepError
 
 OnError = Literal["stop", "skip"]
@@ -220,6 +220,7 @@ class ReplayedStep:
     logged: StepRecord
     record: StepRecord
     failure: StepFailure | None = None
+    messages: Mapping[str, RecordedMessage] = dataclasses.field(default_factory=dict)  # the step's raw messages
 
 
 def describe_exception(exc: BaseException) -> str:
@@ -245,7 +246,7 @@ def replay_steps(
 
 def _run(reader: EpisodeReader, pipeline: PerceptionPipeline, on_error: OnError,
          belief: Belief) -> Iterator[ReplayedStep]:
-    for logged in reader.steps():
+    for logged, messages in reader.steps_with_messages():
         try:
             perception = pipeline.perceive(logged.observation, belief)
         except Exception as exc:  # a user's plug-in may raise anything; named and re-raised, or recorded
@@ -253,10 +254,11 @@ def _run(reader: EpisodeReader, pipeline: PerceptionPipeline, on_error: OnError,
                 raise ReplayStepError(reader.path, logged.step, describe_exception(exc),
                                       plugins_label(pipeline)) from exc
             yield ReplayedStep(logged, dataclasses.replace(logged, detections=(), belief=belief),
-                               StepFailure(logged.step, describe_exception(exc)))
+                               StepFailure(logged.step, describe_exception(exc)), messages)
             continue
         belief = perception.belief
-        yield ReplayedStep(logged, dataclasses.replace(logged, detections=perception.detections, belief=belief))
+        yield ReplayedStep(logged, dataclasses.replace(logged, detections=perception.detections, belief=belief),
+                           None, messages)
 
 
 def reanalyze(recording: ReaderLike, pipeline: PerceptionPipeline, *,

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import importlib
 import time
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -24,10 +24,10 @@ from ogamus.core import ConfigError, OgamusError, RecordingError
 from ogamus.core.workers import Worker, WorkerError, make_backend, run_in_order
 from ogamus.perception.pipeline import PerceptionPipeline
 from recorder import topics as T
-from recorder.reader import EpisodeReader, RecordedMessage
+from recorder.reader import EpisodeReader
 from replay.diff import ALL, EpisodeDiff, StepDiff, diff_beliefs
 from replay.errors import ReplayError, ReplayStepError
-from replay.output import STATUS_COMPLETE, STATUS_STOPPED, ReplayWriter, copied_topics, replay_config, replay_metadata
+from replay.output import STATUS_COMPLETE, STATUS_STOPPED, ReplayWriter, replay_config, replay_metadata
 from replay.reanalysis import (
     ON_ERROR_CHOICES,
     OnError,
@@ -109,28 +109,6 @@ def _logged_plugins(reader: EpisodeReader) -> tuple[str, str]:
     return (found[0].describe() if found[0] else "?", found[1].describe() if found[1] else "?")
 
 
-def _step_groups(messages: Iterator[RecordedMessage]) -> Iterator[tuple[int, list[RecordedMessage]]]:
-    group: list[RecordedMessage] = []
-    for message in messages:
-        if group and message.step != group[0].step:
-            yield group[0].step, group
-            group = []
-        group.append(message)
-    if group:
-        yield group[0].step, group
-
-
-def _messages_of(groups: Iterator[tuple[int, list[RecordedMessage]]], step: int,
-                 source: Path) -> list[RecordedMessage]:
-    """The raw messages of ``step``: ``groups`` runs in step order alongside the replay."""
-    for raw_step, messages in groups:
-        if raw_step == step:
-            return messages
-        if raw_step > step:
-            break
-    raise RecordingError(f"{source}: step {step} has no raw messages to copy")
-
-
 def replay_recording(source: str | Path, output: str | Path, options: ReplayOptions | None = None, *,
                      progress: bool = False) -> ReplayOutcome:
     """Re-analyse ``source`` into ``output``; see the module docstring for what raises and what is reported."""
@@ -145,7 +123,6 @@ def replay_recording(source: str | Path, output: str | Path, options: ReplayOpti
                PluginChoice(cfg.predictor, cfg.predictor_args).describe())
     logged_plugins = _logged_plugins(reader)
     min_sightings = cfg.anchoring.min_sightings
-    raw = _step_groups(reader.messages(copied_topics(options.copy_sensors) | set(T.REQUIRED_TOPICS)))
     diffs: list[StepDiff] = []
     skipped: list[dict[str, Any]] = []
     error: str | None = None
@@ -155,8 +132,7 @@ def replay_recording(source: str | Path, output: str | Path, options: ReplayOpti
         try:
             for replayed in replay_steps(reader, pipeline, on_error=options.on_error):
                 step = replayed.record.step
-                messages = _messages_of(raw, step, source)
-                writer.write(messages, replayed.record)
+                writer.write(list(replayed.messages.values()), replayed.record)
                 failure = replayed.failure
                 if failure is not None:
                     skipped.append(failure.to_dict())

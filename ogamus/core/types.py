@@ -162,8 +162,10 @@ class Atom:
         return (self.predicate, self.args)
 
     @staticmethod
+    @functools.lru_cache(maxsize=1 << 16)
     def parse(text: str) -> Atom:
-        """Inverse of ``str``: ``"(on a b)"`` -> ``Atom("on", ("a", "b"))``."""
+        """Inverse of ``str``: ``"(on a b)"`` -> ``Atom("on", ("a", "b"))``. Remembered: a recording's beliefs
+        and ground truth spell the same atoms step after step, and an atom is immutable."""
         inner = text.strip()
         if not (inner.startswith("(") and inner.endswith(")")):
             raise ValueError(f"an atom looks like '(predicate arg ...)', got {text!r}")

@@ -69,21 +69,30 @@ class GroundTruthBox:
 
 
 def instance_boxes(mask: NDArray[np.int32]) -> dict[int, tuple[Box, int]]:
-    """Tight box and pixel count of every instance id (>= 0) in ``mask``."""
-    ys, xs = np.nonzero(mask >= 0)
-    if len(ys) == 0:
+    """Tight box and pixel count of every instance id (>= 0) in ``mask``, in id order.
+
+    One pass over the pixels: which rows and which columns each id occupies (a small ids x rows table), the
+    box's edges the first and last of them; sorting the pixels by id cost three times as much."""
+    height, width = mask.shape
+    flat = mask.ravel()
+    where = np.flatnonzero(flat >= 0)
+    if where.size == 0:
         return {}
-    ids = mask[ys, xs]
-    order = np.argsort(ids, kind="stable")
-    ids, xs, ys = ids[order], xs[order], ys[order]
-    unique, starts, counts = np.unique(ids, return_index=True, return_counts=True)
-    x0 = np.minimum.reduceat(xs, starts)
-    x1 = np.maximum.reduceat(xs, starts) + 1
-    y0 = np.minimum.reduceat(ys, starts)
-    y1 = np.maximum.reduceat(ys, starts) + 1
+    ids = flat[where]
+    k = int(ids.max()) + 1
+    counts = np.bincount(ids, minlength=k)
+    ys, xs = np.divmod(where, width)
+    rows = np.zeros((k, height), np.bool_)
+    rows[ids, ys] = True
+    cols = np.zeros((k, width), np.bool_)
+    cols[ids, xs] = True
+    present = np.flatnonzero(counts)
+    r, c = rows[present], cols[present]
+    y0, y1 = r.argmax(axis=1), height - r[:, ::-1].argmax(axis=1)
+    x0, x1 = c.argmax(axis=1), width - c[:, ::-1].argmax(axis=1)
     return {
-        int(i): ((int(a), int(b), int(c), int(d)), int(n))
-        for i, a, b, c, d, n in zip(unique, x0, y0, x1, y1, counts, strict=True)
+        int(i): ((int(a), int(b), int(c1), int(d)), int(n))
+        for i, a, b, c1, d, n in zip(present, x0, y0, x1, y1, counts[present], strict=True)
     }
 
 

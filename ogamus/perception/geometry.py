@@ -125,7 +125,7 @@ def localize(
     position = box_points[central].mean(axis=0)
     reference = float(np.median(box_depth[central]))
     object_points = box_points[_object_pixels(box_depth, box_points[:, 2], reference, cfg)]
-    lo, hi = np.percentile(object_points, cfg.extent_percentiles, axis=0)
+    lo, hi = percentiles(object_points, cfg.extent_percentiles)
     lo, hi = np.minimum(lo, position), np.maximum(hi, position)
     return Localization(_vec(position), (_vec(lo), _vec(hi)), count)
 
@@ -148,18 +148,41 @@ def _object_pixels(
         keep = np.zeros_like(keep)
         keep[int(np.argmin(np.abs(depth - reference)))] = True
         return keep
-    indices = np.flatnonzero(keep)
-    order = indices[np.argsort(depth[indices], kind="stable")]
-    values = depth[order]
+    values = np.sort(depth[keep])
     gap = max(cfg.extent_gap, cfg.extent_gap_relative * reference)
     breaks = np.flatnonzero(np.diff(values) > gap)  # run k spans [starts[k], ends[k])
     starts = np.concatenate([[0], breaks + 1])
     ends = np.concatenate([breaks + 1, [len(values)]])
     nearest = int(np.argmin(np.abs(values - reference)))
     run = int(np.searchsorted(ends, nearest, side="right"))
-    connected = np.zeros_like(keep)
-    connected[order[starts[run]:ends[run]]] = True
+    # a run holds every kept depth between its first and last value (a break is a step wider than ``gap``
+    # >= 0, never one between equal depths), so the run is a range of depths: no argsort of the pixels needed
+    connected: NDArray[np.bool_] = keep & (depth >= values[starts[run]]) & (depth <= values[ends[run] - 1])
     return connected
+
+
+def percentiles(points: NDArray[np.float64], qs: tuple[float, float]) -> NDArray[np.float64]:
+    """``np.percentile(points, qs, axis=0)`` (its default linear method) bit for bit, without the general
+    function's checks and copies, which cost more than the partition itself for a box's points: numpy's
+    virtual indexes, order statistics and interpolation, step by step."""
+    n = points.shape[0]
+    virtual = (n - 1) * np.true_divide(qs, 100)
+    previous = np.floor(virtual)
+    following = previous + 1
+    above = virtual >= n - 1
+    previous[above] = -1
+    following[above] = -1
+    below = virtual < 0
+    previous[below] = 0
+    following[below] = 0
+    first, second = previous.astype(np.intp), following.astype(np.intp)
+    arr = np.partition(points, np.unique(np.concatenate(([0, -1], first, second))), axis=0)
+    a, b = arr[first], arr[second]
+    gamma = np.asarray(virtual - previous, dtype=virtual.dtype).reshape(-1, 1)
+    diff = b - a
+    out: NDArray[np.float64] = np.add(a, diff * gamma)
+    np.subtract(b, diff * (1 - gamma), out=out, where=gamma >= 0.5, casting="unsafe", dtype=type(out.dtype))
+    return out
 
 
 def localize_detections(

@@ -134,3 +134,16 @@ def test_filtering_drops_low_scores_and_overlaps_across_classes() -> None:
     beside = Detection("mug", 0.6, (5, 0, 15, 10))  # IoU 1/3: kept
     assert filter_detections([tomato, faint, apple, beside], 0.3, 0.8) == [apple, beside]
     assert filter_detections([tomato, faint, apple], 0.0, 1.0) == [tomato, faint, apple]
+
+
+def test_instance_boxes_are_each_ids_tight_box_and_pixel_count() -> None:
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        h, w = (int(v) for v in rng.integers(1, 40, size=2))
+        mask = rng.integers(-1, int(rng.integers(1, 25)), size=(h, w)).astype(np.int32)
+        want = {}
+        for i in sorted(set(mask[mask >= 0].tolist())):
+            ys, xs = np.nonzero(mask == i)
+            want[i] = ((int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1), len(ys))
+        got = instance_boxes(mask)
+        assert got == want and list(got) == sorted(want)

@@ -5,7 +5,7 @@ import pytest
 
 from ogamus.belief.spatial import camera_to_map
 from ogamus.core import ConfigError, Intrinsics, Pose
-from ogamus.perception.geometry import GeometryConfig, back_project_box, central_box, localize
+from ogamus.perception.geometry import GeometryConfig, back_project_box, central_box, localize, percentiles
 from ogamus.perception.testing import SyntheticObject, render
 
 
@@ -98,3 +98,16 @@ def test_geometry_config_is_checked() -> None:
         GeometryConfig(central_fraction=0.0)
     with pytest.raises(ConfigError, match="percentiles"):
         GeometryConfig(extent_percentiles=(90.0, 10.0))
+
+
+def test_the_box_percentiles_are_numpys_bit_for_bit() -> None:
+    """Replays of recordings made before must reproduce their beliefs exactly: the lighter percentile gives
+    numpy's own values, ties, rounded depths and every size from one point up included."""
+    rng = np.random.default_rng(7)
+    for n in [*range(1, 40), 97, 1000, 4099]:
+        for rounded in (False, True):
+            points = rng.normal(size=(n, 3)) * rng.uniform(0.01, 5.0)
+            if rounded:
+                points = np.round(points, 2)  # many equal values, as quantised depth gives
+            for qs in ((5.0, 95.0), (0.0, 100.0), (10.0, 90.0), (2.5, 97.5)):
+                assert percentiles(points, qs).tobytes() == np.percentile(points, qs, axis=0).tobytes()

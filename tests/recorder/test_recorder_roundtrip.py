@@ -80,6 +80,20 @@ def test_step_reads_the_same_record_as_iterating(recording: Path) -> None:
     assert [s.step for s in EpisodeReader(recording).seek(7)] == [7, 8, 9]
 
 
+def test_steps_with_messages_give_each_steps_raw_messages_in_one_pass(recording: Path) -> None:
+    """What a replay copies byte for byte comes with the step it decoded, from the same single read."""
+    reader = EpisodeReader(recording)
+    paired = list(reader.steps_with_messages())
+    raw: dict[int, dict[str, bytes]] = {}
+    for message in EpisodeReader(recording).messages():
+        raw.setdefault(message.step, {})[message.topic] = message.data
+    assert [record.step for record, _ in paired] == sorted(raw)
+    for (record, messages), iterated in zip(paired, EpisodeReader(recording), strict=True):
+        assert {t: m.data for t, m in messages.items()} == raw[record.step]
+        assert all(m.step == record.step for m in messages.values())
+        assert_same_step(record, iterated, exact_rgb=iterated.observation.rgb)
+
+
 class _ReadSpy:
     """A file object that records which byte ranges were read."""
 
