@@ -12,7 +12,7 @@ from ogamus.agent.ledger import FailureLedger, Point
 from ogamus.agent.routines import Routine, RoutineKind, primitive_of
 from ogamus.core.classes import OPENABLE, PICKUPABLE
 from ogamus.core.types import Action, ActionKind, Atom, Belief, ObjectBelief, Vec3
-from ogamus.mapping import NavigationGoal, OccupancyMap
+from ogamus.mapping import NavigationGoal, OccupancyMap, reachable_mask
 from ogamus.planning import PlanStep
 
 DEFAULTS = ExecutiveConfig()
@@ -69,12 +69,17 @@ class ActionCompiler:
                        viewpoint=viewpoint is not None)
 
     def other_viewpoint(self, target: ObjectBelief, standing_at: Point) -> Point | None:
-        """A free, mapped standing point near ``target``, seen from a bearing at least 60 degrees away from
-        the one we failed from; the nearest such point to the agent. None when the map has none."""
+        """A free, mapped standing point near ``target`` that the agent can reach on the map, seen from a
+        bearing at least 60 degrees away from the one we failed from; the nearest such point to the agent.
+        None when the map has none. (A point in a pocket between a sofa and two side tables, free but cut off
+        by the agent's inflation, was chosen again and again, and found no path each time.)"""
         tx, ty = target.position[0], target.position[1]
         fx, fy = self.ledger.failed_from[target.id]
         failed_bearing = math.atan2(fy - ty, fx - tx)
         free = self.grid.free_mask() & self.grid.traversable(unknown_is_free=False)
+        here = self.grid.world_to_cell(*standing_at)
+        if self.grid.contains(here):
+            free &= reachable_mask(self.grid.traversable(free_around=standing_at), here)
         best: tuple[float, Point] | None = None
         for k in range(12):
             bearing = k * math.pi / 6.0
@@ -149,7 +154,10 @@ def aim(kind: ActionKind, obj: ObjectBelief, belief: Belief, attempt: int = 0,
     estimated box above that face (at most 0.6 m up: a noisy box may take in the wall behind), and
     first away from the things known to stand on it (a Put at a plate on the table lands on the plate),
     but no farther than ``put_shift`` from above the seen face. A retry aims straight above the face,
-    a second retry at the face itself: the box may be wrong."""
+    a second retry at the face itself: the box may be wrong. A PickUp aims off the other things there
+    (``pick_point``)."""
+    if kind is ActionKind.PICK_UP and obj.bounds is not None:
+        return pick_point(obj, belief, config)
     if kind is not ActionKind.PUT or obj.bounds is None or attempt >= 2:
         return obj.position
     x, y, z = obj.position
@@ -176,6 +184,53 @@ def aim(kind: ActionKind, obj: ObjectBelief, belief: Belief, attempt: int = 0,
             key = (math.dist((px, py), (x, y)), float(px), float(py))
             best = key if best is None or key < best else best
     return (x, y, height) if best is None else (best[1], best[2], height)
+
+
+def pick_point(obj: ObjectBelief, belief: Belief, config: ExecutiveConfig = DEFAULTS) -> Vec3:
+    """Where a PickUp of ``obj`` aims: its seen face, unless another pickupable thing's box lies within
+    ``pick_clearance`` of it; then the point of ``obj``'s box (its inner 80 %, at the face's height, at most
+    ``pick_shift`` from the face) nearest the face that keeps that clearance, else the one with the most
+    room if it has clearly more than the face.
+
+    PickUp takes the thing whose box holds the point, the one resting on the others first: aimed at the
+    seen face of a plate under an apple, it took the apple; at a pot behind a vase, the vase. The agent then
+    carried the wrong thing to the goal's receptacle and stopped there. The shift is bounded because the
+    estimated box may take in the neighbour: an apple's box that held the egg beside it sent the aim to the
+    box's far edge, and the egg was taken."""
+    assert obj.bounds is not None
+    x, y, z = obj.position
+    others = [o.bounds for o in belief.objects
+              if o.id != obj.id and o.id != belief.holding and o.cls in PICKUPABLE and o.bounds is not None]
+    clearance = config.pick_clearance
+
+    def room(point: Vec3) -> float:
+        return min(_box_distance(point, b) for b in others)
+
+    here = room(obj.position) if others else math.inf
+    if clearance <= 0.0 or here >= clearance:
+        return obj.position
+    (x0, y0, z0), (x1, y1, z1) = obj.bounds
+    pz = min(max(z, z0), z1)
+    points = [(float(px), float(py), pz) for px in np.linspace(x0 + 0.1 * (x1 - x0), x1 - 0.1 * (x1 - x0), 9)
+              for py in np.linspace(y0 + 0.1 * (y1 - y0), y1 - 0.1 * (y1 - y0), 9)
+              if math.dist((float(px), float(py)), (x, y)) <= config.pick_shift]
+    if not points:
+        return obj.position
+    rooms = [room(p) for p in points]
+    clear = [p for p, r in zip(points, rooms, strict=True) if r >= clearance]
+    if clear:
+        return min(clear, key=lambda p: (math.dist(p[:2], (x, y)), p))
+    most = max(rooms)
+    if most <= here + 0.01:
+        return obj.position
+    return min((p for p, r in zip(points, rooms, strict=True) if r >= most - 1e-9),
+               key=lambda p: (math.dist(p[:2], (x, y)), p))
+
+
+def _box_distance(point: Vec3, bounds: tuple[Vec3, Vec3]) -> float:
+    """Euclidean distance from ``point`` to a box (0 inside)."""
+    lo, hi = bounds
+    return math.sqrt(sum(max(lo[i] - point[i], 0.0, point[i] - hi[i]) ** 2 for i in range(3)))
 
 
 def _outside(x: float, y: float, bounds: tuple[Vec3, Vec3]) -> float:

@@ -33,6 +33,8 @@ class ExecutiveConfig:
     pickup_outnumbered: float = 1.5  # another class's symbol there with more than this times the target's sightings
     # failures on an object before plans, inspections and set-downs leave it out
     failures_to_leave_out: int = 2
+    # steps after which an object left out is taken back, once (0: never)
+    forgive_after: int = 40
     # blocked MoveAheads of one routine, as a multiple of AgentConfig.max_action_failures, before it is given up
     blocked_moves_factor: int = 4
     viewpoint_radius: float = 0.3  # metres round a chosen standing point
@@ -41,6 +43,10 @@ class ExecutiveConfig:
     small_approach: float = 0.7
     put_clearance: float = 0.1  # metres between a Put's target point and the things already standing there
     put_shift: float = 0.35  # metres: how far a Put's target point may move away from above the object's seen face
+    # metres between a PickUp's target point and the boxes of the other pickupable things there (0: aim at the
+    # seen face whatever stands by it)
+    pick_clearance: float = 0.1
+    pick_shift: float = 0.12  # metres: how far a PickUp's target point may move away from the seen face
     routines_per_step: int = 8  # routines that may finish at once in one step before the agent turns instead
     # metres inside a task's success distance the agent must believe itself (its estimate of an object's
     # position lies on the seen face, the judge measures to the centre)
@@ -60,6 +66,8 @@ class ExecutiveConfig:
     # metres: a surface longer than this is looked at from the middle of each of its equal parts no longer
     # than it (a credit card at the far end of a sofa looked at from its middle was never seen); 0: once
     inspect_span: float = 1.2
+    # close what an inspection opened once its inside was seen and the small goal objects are still missing
+    close_after_look: bool = True
 
     def __post_init__(self) -> None:
         counts = ("unseen_arrivals_to_give_up", "failures_to_leave_out", "blocked_moves_factor", "routines_per_step",
@@ -71,11 +79,16 @@ class ExecutiveConfig:
             raise ConfigError(f"executive.second_looks_before_pickup must be >= 0, got "
                               f"{self.second_looks_before_pickup}")
         for name in ("pickup_same_place", "pickup_outnumbered", "viewpoint_radius", "close_enough", "small_object",
-                     "small_approach", "put_clearance", "put_shift", "success_margin", "near_view"):
+                     "small_approach", "put_clearance", "put_shift", "pick_shift", "success_margin", "near_view"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"executive.{name} must be positive, got {getattr(self, name)}")
         if not 0.0 <= self.inspect_likely <= 1.0:
             raise ConfigError(f"executive.inspect_likely must be in [0, 1], got {self.inspect_likely}")
+        if self.forgive_after < 0:
+            raise ConfigError(f"executive.forgive_after must be >= 0 (0: never), got {self.forgive_after}")
+        if self.pick_clearance < 0.0:
+            raise ConfigError(f"executive.pick_clearance must be >= 0 (0: aim at the seen face), got "
+                              f"{self.pick_clearance}")
         if self.inspect_span < 0.0:
             raise ConfigError(f"executive.inspect_span must be >= 0 (0: look once), got {self.inspect_span}")
 

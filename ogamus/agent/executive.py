@@ -175,6 +175,7 @@ class Executive:
         plans = self.plans
         self.pose = (observation.pose.x, observation.pose.y)
         self.camera_height = observation.pose.z
+        self.ledger.tick(belief.step)
         just_put = observation.last_action is not None and observation.last_action.kind is ActionKind.PUT
         self.trust.note(observation.last_action)
         self.exploration.observe(belief, observation)

@@ -48,6 +48,7 @@ class Exploration:
         self.looked_at: dict[str, list[Vec3]] = {}  # long surfaces: the parts looked at while exploring
         self._priors: SemanticPriors | None = None  # read on the first inspection
         self._likeliest: dict[str, float] = {}  # class -> chance of its likeliest host type
+        self.opened: str | None = None  # furniture the last inspection opened, to close once looked into
 
     def use_explorer(self, config: AgentConfig) -> None:
         """Explore with ``config``'s explorer from now on. It starts fresh: goals an earlier explorer marked
@@ -95,6 +96,9 @@ class Exploration:
         reaches the goal with what was found)."""
         explorer = self.explorer
         small = frozenset(missing & PICKUPABLE)
+        shut = self._close_after_look(belief, observation, small)
+        if shut is not None:
+            return shut
         if isinstance(explorer, GoalDirectedExplorer) and small:
             candidates = self.candidates(belief, confirmed)
             choice = guarded("explorer", self.explorer_name, observation.step,
@@ -115,6 +119,26 @@ class Exploration:
             return Routine("explore: look around", None, RoutineKind.LOOK_AROUND,
                            queue=deque(look_around(observation)))
         return Routine(f"explore: go to ({goal.x:.2f}, {goal.y:.2f})", None, RoutineKind.NAVIGATE, goal=goal)
+
+    def _close_after_look(self, belief: Belief, observation: Observation, small: frozenset[str]) -> Routine | None:
+        """Close the drawer or cabinet the last inspection opened, once its inside was seen and the small goal
+        objects are still missing. An open drawer juts into the room: in a kitchen it closed the 0.8 m
+        passage between the counters and the table, and a counter beyond it was never reached. Asked once,
+        right after the opening inspection; standing there, the Close costs one step."""
+        opened, self.opened = self.opened, None
+        if opened is None or not small or not self.rules.close_after_look:
+            return None
+        try:
+            obj = belief.object(opened)
+        except KeyError:
+            return None
+        pose = observation.pose
+        if Atom("open", (opened,)) not in belief.state or math.dist(obj.position[:2], (pose.x, pose.y)) > 2.0:
+            return None
+        routine = self.compile_step(PlanStep("close", (opened,)), belief, True)
+        routine.step = None  # exploration, not part of a plan
+        routine.label = f"explore: close {opened} after looking in"
+        return routine
 
     def set_down(self, belief: Belief, observation: Observation, confirmed: Sequence[ObjectBelief]) -> Routine | None:
         """Put a carried object the ledger leaves out onto the nearest free-standing receptacle, freeing the hand."""
@@ -208,6 +232,8 @@ class Exploration:
         """Look at (or open) ``object_id``; ``remember``: never again this episode (else ``looked_at`` says)."""
         if remember:
             self.inspected.add(object_id)
+        if closed:
+            self.opened = object_id
         routine = self.compile_step(PlanStep("open" if closed else "inspect", (object_id,)), belief, True)
         routine.step = None  # exploration, not part of a plan
         routine.label = f"explore: inspect {object_id}"

@@ -23,16 +23,40 @@ class FailureLedger:
         self.unseen_arrivals: Counter[str] = Counter()
         self.put_misses: Counter[str] = Counter()  # Puts on a receptacle that landed on something else
         self._last_unseen_arrival: tuple[str, int] | None = None  # (object, step)
+        self.step = 0
+        self.left_at: dict[str, int] = {}  # object -> the step it was left out
+        self.forgiven: set[str] = set()
+
+    def tick(self, step: int) -> None:
+        """A new step. An object left out ``forgive_after`` steps ago is taken back once: the map has grown
+        since (a passage that was closed may be open), and the next approach comes from another side. Left out
+        for good, a remote control that once found no path was never tried again in the 160 steps left,
+        while the agent inspected every piece of furniture for another one."""
+        self.step = step
+        after = self.config.forgive_after
+        if after <= 0:
+            return
+        for object_id, since in list(self.left_at.items()):
+            if step - since >= after and object_id not in self.forgiven:
+                self.forgiven.add(object_id)
+                self.failures[object_id] = 0
+                del self.left_at[object_id]
 
     def blame(self, object_id: str, standing_at: Point) -> None:
         """One failure on an object; the next approach comes from another side than ``standing_at``."""
-        self.failures[object_id] += 1
+        self._fail(object_id, 1)
         self.failed_from[object_id] = standing_at
 
     def blame_carried(self, object_id: str) -> None:
         """A carried object that would not go down where planned is left out at once: set it down and try
         another instance (the receptacle is blamed only if that happens again)."""
-        self.failures[object_id] += self.config.failures_to_leave_out
+        self._fail(object_id, self.config.failures_to_leave_out)
+
+    def _fail(self, object_id: str, count: int) -> None:
+        was_out = self.left_out(object_id)
+        self.failures[object_id] += count
+        if not was_out and self.left_out(object_id):
+            self.left_at[object_id] = self.step
 
     def left_out(self, object_id: str) -> bool:
         return self.failures[object_id] >= self.config.failures_to_leave_out

@@ -7,6 +7,7 @@ import math
 import pytest
 
 from ogamus.agent.compiler import aim, approach_radius
+from ogamus.agent.config import ExecutiveConfig
 from ogamus.core.types import ActionKind, Belief, ObjectBelief
 
 
@@ -57,3 +58,48 @@ def test_the_approach_radius_puts_the_camera_within_close_to_of_an_openables_pos
     assert approach_radius(table, 1.5, 1.0) == pytest.approx(math.sqrt(1.4**2 - (1.5 - 0.45) ** 2))
     # furniture inspected while exploring keeps the box-top rule too, openable or not
     assert approach_radius(box, 1.5, 1.0, exploring=True) == pytest.approx(top_reckoned)
+
+
+def box_distance(point: tuple[float, float, float], lo: tuple[float, ...], hi: tuple[float, ...]) -> float:
+    return math.sqrt(sum(max(lo[i] - point[i], 0.0, point[i] - hi[i]) ** 2 for i in range(3)))
+
+
+def test_a_pickup_is_aimed_off_the_other_things_there() -> None:
+    """Estimates from a recorded episode: the seen face of a plate lay under the apple on it (in the apple's
+    box), so the PickUp took the apple; the aim now keeps out of the apple's box, within the plate's."""
+    plate = ObjectBelief("plate_0", "plate", (-1.849, -2.232, 0.93), (0.23, 0.22, 0.06), 13, 0.9, 0, 13,
+                         bounds=((-1.993, -2.366, 0.905), (-1.765, -2.15, 0.964)))
+    apple = ObjectBelief("apple_0", "apple", (-1.835, -2.228, 0.981), (0.12, 0.13, 0.08), 9, 0.9, 0, 9,
+                         bounds=((-1.939, -2.335, 0.915), (-1.819, -2.208, 0.999)))
+    seen = belief([plate, apple])
+    point = aim(ActionKind.PICK_UP, plate, seen)
+    assert point != plate.position
+    (x0, y0, _), (x1, y1, _) = plate.bounds  # type: ignore[misc]
+    assert x0 < point[0] < x1 and y0 < point[1] < y1 and point[2] == pytest.approx(0.93)
+    room = box_distance(point, *apple.bounds)  # type: ignore[arg-type]
+    # no point of the plate's box clears the apple by 0.1 m: the one with the most room, well past the 3 cm
+    # within which the simulator takes the thing resting on the other
+    assert room > 0.04
+    assert aim(ActionKind.PICK_UP, apple, seen) == apple.position or box_distance(
+        aim(ActionKind.PICK_UP, apple, seen), *plate.bounds) == 0.0  # type: ignore[arg-type]
+    # a pot behind a vase: a point clear of the vase by 0.1 m exists, the nearest to the face is taken
+    pot = ObjectBelief("pot_0", "pot", (-0.701, 3.325, 1.033), (0.24, 0.33, 0.17), 14, 0.9, 0, 14,
+                       bounds=((-0.846, 3.256, 0.926), (-0.608, 3.588, 1.098)))
+    vase = ObjectBelief("vase_0", "vase", (-0.73, 3.261, 1.07), (0.09, 0.05, 0.27), 14, 0.9, 0, 14,
+                        bounds=((-0.771, 3.255, 0.921), (-0.684, 3.301, 1.189)))
+    point = aim(ActionKind.PICK_UP, pot, belief([pot, vase]))
+    assert box_distance(point, *vase.bounds) >= 0.1  # type: ignore[arg-type]
+    assert math.dist(point[:2], pot.position[:2]) < 0.15
+    # an apple whose estimated box took in the egg beside it: the aim moves a little, not to the box's far edge
+    # (where the egg was); the simulator's box of the apple still holds it
+    apple = ObjectBelief("apple_0", "apple", (-1.291, 0.105, 0.95), (0.25, 0.08, 0.08), 8, 0.9, 0, 8,
+                         bounds=((-1.528, 0.077, 0.885), (-1.281, 0.158, 0.968)))
+    egg = ObjectBelief("egg_0", "egg", (-1.407, 0.154, 0.919), (0.18, 0.05, 0.08), 1, 0.9, 0, 1,
+                       bounds=((-1.489, 0.129, 0.885), (-1.311, 0.182, 0.969)))
+    point = aim(ActionKind.PICK_UP, apple, belief([apple, egg]))
+    assert math.dist(point[:2], apple.position[:2]) <= 0.12 + 1e-9
+    assert -1.371 <= point[0] <= -1.269 and 0.057 <= point[1] <= 0.159
+    # nothing else there, or the rule off: the seen face
+    assert aim(ActionKind.PICK_UP, pot, belief([pot])) == pot.position
+    off = ExecutiveConfig(pick_clearance=0.0)
+    assert aim(ActionKind.PICK_UP, pot, belief([pot, vase]), config=off) == pot.position

@@ -88,6 +88,30 @@ def test_the_ledger_leaves_an_object_out_after_the_configured_failures() -> None
     assert ledger.put_misses["sinkbasin_0"] == 1 and ledger.failures["sinkbasin_0"] == 1
 
 
+def test_an_object_left_out_is_taken_back_once_after_the_configured_steps() -> None:
+    ledger = FailureLedger(ExecutiveConfig(forgive_after=40))
+    ledger.tick(10)
+    ledger.blame("remotecontrol_0", (1.0, 2.0))
+    ledger.tick(12)
+    ledger.blame("remotecontrol_0", (1.0, 2.0))
+    assert ledger.left_out("remotecontrol_0")
+    ledger.tick(51)
+    assert ledger.left_out("remotecontrol_0")
+    ledger.tick(52)  # 40 steps after it was left out
+    assert not ledger.left_out("remotecontrol_0")
+    assert ledger.failed_from["remotecontrol_0"] == (1.0, 2.0)  # the next approach still comes from elsewhere
+    ledger.blame("remotecontrol_0", (0.0, 0.0))
+    ledger.blame("remotecontrol_0", (0.0, 0.0))
+    ledger.tick(500)
+    assert ledger.left_out("remotecontrol_0")  # once only
+    never = FailureLedger(ExecutiveConfig(forgive_after=0))
+    never.blame_carried("apple_0")
+    never.tick(1000)
+    assert never.left_out("apple_0")
+    with pytest.raises(ConfigError, match="forgive_after"):
+        ExecutiveConfig(forgive_after=-1)
+
+
 @pytest.mark.parametrize(("goal", "asserted", "negated"), [
     ("(exists (?o - drawer) (open ?o))", {"open"}, set()),
     ("(exists (?o - drawer) (not (open ?o)))", set(), {"open"}),
@@ -268,3 +292,27 @@ def test_a_small_thing_whose_near_approach_failed_is_approached_from_farther() -
     near = approach_radius(phone, 1.5, 1.0)
     far = approach_radius(phone, 1.5, 1.0, small=False)
     assert near == ExecutiveConfig().small_approach and far == 1.0
+
+
+def test_another_viewpoint_is_one_the_agent_can_reach_on_the_map() -> None:
+    """A free pocket beyond the target, cut off from where the agent stands, is no viewpoint: a point there
+    was chosen again and again and found no path each time."""
+    import numpy as np
+
+    from ogamus.agent.compiler import ActionCompiler
+    from ogamus.core.types import GridSnapshot
+    from ogamus.mapping import OccupancyMap
+
+    cells = np.full((60, 60), 100, np.int8)  # 0.1 m cells, origin (0, 0): row = y, col = x
+    cells[25:36, 5:21] = 0  # the corridor the agent stands in, west of the target
+    cells[26:35, 36:45] = 0  # the pocket east of it, walled off
+    grid = OccupancyMap.from_snapshot(GridSnapshot(0.0, 0.0, 0.1, cells))
+    ledger = FailureLedger(ExecutiveConfig())
+    target = ObjectBelief("mug_0", "mug", (3.0, 3.0, 0.8), (0.1, 0.1, 0.1), 5, 1.0, 0, 5)
+    ledger.blame("mug_0", (2.0, 3.0))
+    compiler = ActionCompiler(ExecutiveConfig(), 1.0, grid, ledger)
+    assert compiler.other_viewpoint(target, (1.25, 3.0)) is None
+    cells[28:33, 20:37] = 0  # a passage into the pocket: now it is a viewpoint
+    grid = OccupancyMap.from_snapshot(GridSnapshot(0.0, 0.0, 0.1, cells))
+    point = ActionCompiler(ExecutiveConfig(), 1.0, grid, ledger).other_viewpoint(target, (1.25, 3.0))
+    assert point is not None and point[0] > 3.0

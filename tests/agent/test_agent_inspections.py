@@ -15,7 +15,7 @@ from ogamus.agent.config import AgentConfig, ExecutiveConfig
 from ogamus.agent.executive import Executive
 from ogamus.agent.exploring import inspection_points
 from ogamus.core.errors import ConfigError
-from ogamus.core.types import Belief, EpisodeSpec, ObjectBelief, Pose, SceneSpec, Vec3
+from ogamus.core.types import Atom, Belief, EpisodeSpec, ObjectBelief, Pose, SceneSpec, Vec3
 from ogamus.planning import PLANNERS, Goal, load_domain
 
 GOAL = "(exists (?o1 - creditcard ?o2 - coffeetable) (on ?o1 ?o2))"
@@ -97,3 +97,26 @@ def test_the_inspection_rules_are_checked() -> None:
         ExecutiveConfig(inspect_likely=1.5)
     with pytest.raises(ConfigError, match="inspect_span"):
         ExecutiveConfig(inspect_span=-1.0)
+
+
+DRAWER = furniture("drawer_0", "drawer", (0.8, -0.3, 0.0), (1.2, 0.3, 0.8))  # 1 m away, closed
+
+
+def test_what_an_inspection_opened_is_closed_once_looked_into() -> None:
+    """An open drawer juts into the room and can close a passage: once its inside was seen and the goal
+    object is still missing, the next routine closes it, once; not when the rule is off or it is found."""
+    check = episode()
+    closed = belief([DRAWER])
+    routine = check.exploration.receptacle_to_inspect(closed, observation(), check.confirmed(closed), {"creditcard"})
+    assert routine is not None and routine.primitive is not None and routine.primitive.kind.value == "Open"
+    opened = replace(closed, state=frozenset({Atom("open", ("drawer_0",))}))
+    shut = check.exploration.routine(opened, observation(), check.confirmed(opened), {"creditcard"})
+    assert shut.label == "explore: close drawer_0 after looking in" and shut.step is None
+    assert shut.primitive is not None and shut.primitive.kind.value == "Close"
+    after = check.exploration.routine(opened, observation(), check.confirmed(opened), {"creditcard"})
+    assert "close" not in after.label  # asked once
+    for rules, missing in (({"close_after_look": False}, {"creditcard"}), ({}, set())):
+        other = episode(**rules)
+        other.exploration.receptacle_to_inspect(closed, observation(), other.confirmed(closed), {"creditcard"})
+        again = other.exploration.routine(opened, observation(), other.confirmed(opened), missing)
+        assert "close" not in again.label

@@ -59,3 +59,17 @@ def test_a_put_off_the_receptacle_is_retried_above_its_seen_face(env: HouseholdE
     puts = [r for r in records if r.action.kind is ActionKind.PUT]
     assert [r.result.success for r in puts] == [False, True]
     assert "no object within" in puts[0].result.reason and puts[0].action.target != puts[1].action.target
+
+
+def test_a_pickup_aimed_off_the_apple_on_a_plate_takes_the_plate(env: HouseholdEnv) -> None:
+    """A fresh scene's episode (no task set holds it): the apple lies on the plate's middle, where the plate's
+    seen face is. Aimed there, the PickUp took the apple, the agent carried it to a chair believing it held the
+    plate and stopped (tests/eval/test_eval_diagnose_live.py diagnoses that run). Aimed off the apple, the
+    plate is taken."""
+    records = run(env, PLATE_UNDER_APPLE)
+    picks = [i for i, r in enumerate(records) if r.action.kind is ActionKind.PICK_UP and r.result.success]
+    truth = records[picks[0] + 1].observation.ground_truth
+    assert truth is not None and [o.type for o in truth.objects if o.held] == ["plate"]
+
+
+PLATE_UNDER_APPLE = on_spec("kitchen", 1500, "plate", "chair", (0.675, 1.525), 180.0)
