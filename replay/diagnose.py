@@ -25,27 +25,31 @@ the episode's one primary cause.
 2. ``false_detection`` - a phantom of a goal class was acted on (a plan step or a manipulation aimed at it),
    or a wrong stop rested on one. Before the predicate causes: atoms about a phantom are neither true nor
    false, and the fix is the detector's.
-3. ``predicate_error`` - at the decisive step a goal literal over real objects was believed one way and is
+3. ``wrong_pickup`` - the agent carried one object believing it held another: a PickUp meant for a symbol of a
+   goal class took the thing on it or beside it (ground truth's ``holding``), so whatever the agent did with
+   "its" object afterwards was done to the other one. Before the predicate causes, whose wrong atoms (the
+   put object believed on the receptacle) it explains; the fix is the aim or a check after the PickUp.
+4. ``predicate_error`` - at the decisive step a goal literal over real objects was believed one way and is
    the other way in ground truth. For a wrong stop the decisive step is the stop, the literal one that the
    stop relied on and that is false; for an episode that ran out, the last plan the planner found, the
    literal one it planned from (``close_to`` / ``viewing`` left out there: they change as the agent walks).
    Names the atom, its probability, the truth, and the first step of the belief's wrong run.
-4. ``goal_never_seen`` - some goal class never had an object in view (ground-truth ``viewing``: at least
+5. ``goal_never_seen`` - some goal class never had an object in view (ground-truth ``viewing``: at least
    ``IN_VIEW_PIXELS`` = 20 pixels of it in the instance mask): exploration did not bring one into view.
-5. ``goal_not_detected`` - every goal class was in view, but the detector never reported one class on its
+6. ``goal_not_detected`` - every goal class was in view, but the detector never reported one class on its
    object there (a detection of that class with the object's mask id, or with none: a learned detector's).
    Says in which steps, and the largest view in pixels.
-6. ``goal_not_anchored`` - detected, but the class never became known (too few sightings, boxes truncated
+7. ``goal_not_anchored`` - detected, but the class never became known (too few sightings, boxes truncated
    at the image border, or merged into a symbol that stands for another object).
-7. ``navigation`` - every goal class was known and the goal reachable in ground truth (a finite shortest
+8. ``navigation`` - every goal class was known and the goal reachable in ground truth (a finite shortest
    path in the result), but the agent never came within reach (ground-truth ``close_to``) of a target of its
    plan, with ``MIN_FAILED_MOVES`` or more failed moves toward it or a give-up for want of a path.
-8. ``budget`` - none of the above and the steps ran out; the evidence splits the steps (below).
+9. ``budget`` - none of the above and the steps ran out; the evidence splits the steps (below).
 
-Why this order: perception and exploration (4-6) are judged only when the agent did not fail on something
-it believed (1-3), because a wrong belief that was acted upon is the more specific, actionable explanation
-(the agent would have failed on it even had it seen everything); 4-6 follow the chain from seeing to
-anchoring, so the cause named is its first broken link; navigation and budget (7-8) are what is left once
+Why this order: perception and exploration (5-7) are judged only when the agent did not fail on something
+it believed (1-4), because a wrong belief that was acted upon is the more specific, actionable explanation
+(the agent would have failed on it even had it seen everything); 5-7 follow the chain from seeing to
+anchoring, so the cause named is its first broken link; navigation and budget (8-9) are what is left once
 the agent knew all it needed. A success, or a prefix that shows none of them, gets ``cause: None``.
 
 First divergence
@@ -91,8 +95,8 @@ from replay.diagnose_goal import Literal
 from replay.errors import DiagnoseError
 
 CAUSES: tuple[str, ...] = (
-    "planning", "false_detection", "predicate_error", "goal_never_seen", "goal_not_detected", "goal_not_anchored",
-    "navigation", "budget",
+    "planning", "false_detection", "wrong_pickup", "predicate_error", "goal_never_seen", "goal_not_detected",
+    "goal_not_anchored", "navigation", "budget",
 )
 OUTCOMES: tuple[str, ...] = ("success", "wrong_stop", "budget", "aborted", "incomplete")
 STEP_KINDS: tuple[str, ...] = ("exploring", "approaching", "acting", "recovering")
@@ -255,8 +259,8 @@ class _Episode:
 
     def cause(self) -> Finding | None:
         checks: tuple[Callable[[_Episode], Finding | None], ...] = (
-            _planning, _false_detection, _predicate_error, _never_seen, _not_detected, _not_anchored, _navigation,
-            _budget)
+            _planning, _false_detection, _wrong_pickup, _predicate_error, _never_seen, _not_detected, _not_anchored,
+            _navigation, _budget)
         for check in checks:
             finding = check(self)
             if finding is not None:
@@ -559,7 +563,34 @@ def _box_distance(point: Sequence[float], g: GTObject) -> float:
     return math.dist(point, nearest)
 
 
-# --------------------------------------------------------------------------- 3. predicate error
+# --------------------------------------------------------------------------- 3. wrong pickup
+
+
+def _wrong_pickup(episode: _Episode) -> Finding | None:
+    """The first run of steps where the belief holds a goal-class symbol and ground truth holds another object
+    than the one that symbol stood for."""
+    for i, f in enumerate(episode.steps):
+        sym, taken = f.holding, f.held_object
+        meant = f.matches.get(sym) if sym is not None else None
+        if sym is None or taken is None or meant is None or meant == taken or sym not in {s.id for s in f.symbols}:
+            continue
+        picked = next((g.step for g in reversed(episode.steps[:i]) if g.action is not None
+                       and g.action.kind is ActionKind.PICK_UP and g.success), None)
+        until = f.step
+        for g in episode.steps[i + 1:]:
+            if g.holding != sym or g.held_object != taken:
+                break
+            until = g.step
+        at = f"the PickUp at step {picked}" if picked is not None else "a PickUp"
+        return Finding("wrong_pickup", (
+            f"{at} meant {sym} ({meant}) but took {taken}: the agent carried {taken} believing it held {sym} "
+            f"(steps {f.step}-{until})"), {
+            "pickup_step": picked, "symbol": sym, "meant": meant, "taken": taken, "first_step": f.step,
+            "last_step": until})
+    return None
+
+
+# --------------------------------------------------------------------------- 4. predicate error
 
 
 def _predicate_error(episode: _Episode) -> Finding | None:
@@ -634,7 +665,7 @@ def _wrong_about(episode: _Episode, f: StepFacts, literal: Literal, objects: Map
     return (satisfied and not true) or (not literal.volatile and bool(bindings) and not satisfied and true)
 
 
-# --------------------------------------------------------------------------- 4-6. seeing, detecting, anchoring
+# --------------------------------------------------------------------------- 5-7. seeing, detecting, anchoring
 
 
 def _in_view(episode: _Episode) -> dict[str, list[tuple[int, str]]]:
@@ -754,7 +785,7 @@ def _anchoring_reasons(episode: _Episode, detections: int, truncated: int, near:
     return reasons or ["no symbol of its class was made from the detections"]
 
 
-# --------------------------------------------------------------------------- 7-8. navigation, budget
+# --------------------------------------------------------------------------- 8-9. navigation, budget
 
 
 def _navigation(episode: _Episode) -> Finding | None:

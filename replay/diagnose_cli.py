@@ -38,9 +38,9 @@ def diagnose_arguments(sub: Any) -> argparse.ArgumentParser:
         "diagnose", help="from recordings alone: each episode's outcome and the one cause of a failure, with evidence",
         description="Read each recording's ground truth, belief, detections, plan, actions and result (no simulator, "
                     "no images) and name one primary cause per failed episode, by precedence: planning, "
-                    "false_detection, predicate_error, goal_never_seen, goal_not_detected, goal_not_anchored, "
-                    "navigation, budget (see replay.diagnose). Also the first step at which the belief held a "
-                    "goal-relevant falsehood (where a branch would start) and how the steps were spent.")
+                    "false_detection, wrong_pickup, predicate_error, goal_never_seen, goal_not_detected, "
+                    "goal_not_anchored, navigation, budget (see replay.diagnose). Also the first step at which the "
+                    "belief held a goal-relevant falsehood (where a branch would start) and how the steps were spent.")
     parser.add_argument("source", type=Path, metavar="REC.mcap|DIR", help="a recording, or a directory of them")
     parser.add_argument("--json", action="store_true", help="print the diagnosis as JSON")
     parser.add_argument("--out", type=Path, metavar="report.md", help="also write the report as markdown")

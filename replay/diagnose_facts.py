@@ -77,6 +77,7 @@ class StepFacts:
     truth: frozenset[str]  # ground-truth atoms over an object of a goal class
     viewing: frozenset[str]  # objects of a goal class in view (>= IN_VIEW_PIXELS pixels)
     geometry: tuple[GTObject, ...]  # objects of a goal class: boxes and state (pixel counts: EpisodeFacts.pixels)
+    held_object: str | None = None  # the object the agent really holds (any class), from ground truth
 
     @property
     def stopped(self) -> bool:
@@ -189,12 +190,12 @@ class _Scan:
             detections=detections, symbols=belief.symbols,
             matches=self._matches(belief),
             state=belief.state, probabilities=belief.probabilities, holding=belief.holding, pose=belief.pose,
-            truth=truth, viewing=_viewing(truth), geometry=self.geometry,
+            truth=truth, viewing=_viewing(truth), geometry=self.geometry, held_object=held_now,
         )
         if facts.viewing and T.TOPIC_GT_OBJECTS in group:
             self.raw_objects[step] = group[T.TOPIC_GT_OBJECTS].data
         # what this step's action did shows in the next step's ground truth
-        self.refresh = held_now or (success and action is not None and action.kind in MANIPULATION)
+        self.refresh = held_now is not None or (success and action is not None and action.kind in MANIPULATION)
         return facts
 
     def _matches(self, belief: _Belief) -> dict[str, str | None]:
@@ -216,16 +217,17 @@ class _Scan:
         return tuple(Detection.from_dict(d) for d in self._load(group, T.TOPIC_DETECTIONS, step)["detections"]
                      if d["cls"] in self.classes or d.get("mask_id") in masks)
 
-    def _truth(self, group: Mapping[str, RecordedMessage], step: int) -> tuple[frozenset[str], bool]:
-        """Ground-truth atoms over goal-class objects (geometry first, when due), and whether anything is held."""
+    def _truth(self, group: Mapping[str, RecordedMessage], step: int) -> tuple[frozenset[str], str | None]:
+        """Ground-truth atoms over goal-class objects (geometry first, when due), and the held object if any."""
         if T.TOPIC_GT_OBJECTS in group and self.refresh:
             objects = json.loads(group[T.TOPIC_GT_OBJECTS].data, parse_float=str)["objects"]
             self.geometry = tuple(GTObject.from_dict(o) for o in objects if o["type"] in self.classes)
             self.geometry_version += 1
         if T.TOPIC_GT_ATOMS not in group:
-            return frozenset(), False
+            return frozenset(), None
         atoms = self._load(group, T.TOPIC_GT_ATOMS, step)["atoms"]
-        return frozenset(a for a in atoms if self._about_goal(a)), any(a.startswith("(holding ") for a in atoms)
+        held = next((_arguments(a)[0] for a in atoms if a.startswith("(holding ")), None)
+        return frozenset(a for a in atoms if self._about_goal(a)), held
 
     def _about_goal(self, atom: str) -> bool:
         """Whether a ground-truth atom names an object of a goal class (remembered: the same atoms recur)."""

@@ -14,6 +14,7 @@ from replay.diagnose import CAUSES, OUTCOMES, STEP_KINDS, EpisodeDiagnosis
 WHAT: dict[str, str] = {
     "planning": "the planner failed while the goal was reachable",
     "false_detection": "acted on or stopped with a symbol no real object stands behind",
+    "wrong_pickup": "a PickUp took another thing than the one the agent believed it held",
     "predicate_error": "a goal atom believed otherwise than it is, at the stop or the last plan",
     "goal_never_seen": "no object of a goal class ever in view",
     "goal_not_detected": "a goal object in view, never detected",
