@@ -10,6 +10,7 @@ import numpy as np
 from ogamus.agent.config import ExecutiveConfig
 from ogamus.agent.ledger import FailureLedger, Point
 from ogamus.agent.routines import Routine, RoutineKind, primitive_of
+from ogamus.belief.spatial import distance_to_bounds
 from ogamus.core.classes import OPENABLE, PICKUPABLE
 from ogamus.core.types import Action, ActionKind, Atom, Belief, ObjectBelief, Vec3
 from ogamus.mapping import NavigationGoal, OccupancyMap, reachable_mask
@@ -204,7 +205,7 @@ def pick_point(obj: ObjectBelief, belief: Belief, config: ExecutiveConfig = DEFA
     clearance = config.pick_clearance
 
     def room(point: Vec3) -> float:
-        return min(_box_distance(point, b) for b in others)
+        return min(distance_to_bounds(point, b) for b in others)
 
     here = room(obj.position) if others else math.inf
     if clearance <= 0.0 or here >= clearance:
@@ -225,12 +226,6 @@ def pick_point(obj: ObjectBelief, belief: Belief, config: ExecutiveConfig = DEFA
         return obj.position
     return min((p for p, r in zip(points, rooms, strict=True) if r >= most - 1e-9),
                key=lambda p: (math.dist(p[:2], (x, y)), p))
-
-
-def _box_distance(point: Vec3, bounds: tuple[Vec3, Vec3]) -> float:
-    """Euclidean distance from ``point`` to a box (0 inside)."""
-    lo, hi = bounds
-    return math.sqrt(sum(max(lo[i] - point[i], 0.0, point[i] - hi[i]) ** 2 for i in range(3)))
 
 
 def _outside(x: float, y: float, bounds: tuple[Vec3, Vec3]) -> float:
