@@ -129,12 +129,12 @@ class ReplayWriter:
             reason = "the replay ended before finish()" if exc is None else f"{type(exc).__name__}: {exc}"
             self.finish(STATUS_STOPPED, error=reason)
 
-    def write(self, raw: Sequence[RecordedMessage], record: StepRecord) -> None:
-        """One step: ``raw`` are the source messages of the step (any topics; those not copied are ignored),
-        ``record`` the re-analysed step whose detections and belief replace the logged ones."""
+    def write(self, raw: Mapping[str, RecordedMessage], record: StepRecord) -> None:
+        """One step: ``raw`` are the source messages of the step by topic (any topics; those not copied are
+        ignored), ``record`` the re-analysed step whose detections and belief replace the logged ones."""
         sink = self._require_open()
         step = record.step
-        by_topic = {m.topic: m for m in raw if m.step == step}
+        by_topic = {topic: m for topic, m in raw.items() if m.step == step}
         action = by_topic.get(T.TOPIC_ACTION)
         if action is None:
             raise RecordingError(f"{self.source.path}: step {step} has no {T.TOPIC_ACTION} message to copy")
