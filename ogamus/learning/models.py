@@ -11,6 +11,7 @@ from __future__ import annotations
 import copy
 from typing import Any, cast
 
+import numpy as np
 import torch
 from torch import nn
 from torch.nn import functional as F
@@ -206,8 +207,11 @@ def detect_batch(model: nn.Module, images: torch.Tensor, score_threshold: float,
 def same_class_suppressed(boxes: list[Scored], nms_iou: float) -> list[Scored]:
     """By decreasing score (stable), each box unless one of its class kept already overlaps it by IoU > ``nms_iou``."""
     kept: list[Scored] = []
+    kept_of_class: dict[int, list[tuple[float, float, float, float]]] = {}  # a box is only compared within its class
     for cls, score, found in sorted(boxes, key=lambda d: -d[1]):
-        if all(c != cls or box_iou(found, other) <= nms_iou for c, _, other in kept):
+        others = kept_of_class.setdefault(cls, [])
+        if all(box_iou(found, other) <= nms_iou for other in others):
+            others.append(found)
             kept.append((cls, score, found))
     return kept
 
@@ -215,26 +219,36 @@ def same_class_suppressed(boxes: list[Scored], nms_iou: float) -> list[Scored]:
 def decode_detections(heatmap: torch.Tensor, box: torch.Tensor, score_threshold: float, max_detections: int,
                       scale_x: float, scale_y: float, nms_iou: float = DETECTOR_NMS_IOU) -> list[Scored]:
     """One image's ``(class index, score, (x0, y0, x1, y1))`` in input pixels times ``scale``, by decreasing
-    score; heatmap C x H x W. Of same-class boxes overlapping by IoU above ``nms_iou`` only the best stays
-    (1.0: none is dropped)."""
-    scores = torch.sigmoid(heatmap)
-    peaks = scores == F.max_pool2d(scores[None], 3, 1, 1)[0]  # a 3x3 local maximum is one object
-    flat = (scores * peaks).flatten()
-    k = min(max_detections, flat.numel())
-    values, indices = torch.topk(flat, k)
-    _, h, w = scores.shape
+    score (equal scores by row, column, then class); heatmap C x H x W. Each 3 x 3 local maximum of a class's
+    scores (one object) that is at least ``score_threshold`` is a box, the ``max_detections`` best of them
+    decoded. Of same-class boxes overlapping by IoU above ``nms_iou`` only the best stays (1.0: none is dropped)."""
+    # H x W x C: the network's channels-last output as it lies in memory, a view
+    scores = torch.sigmoid(heatmap).permute(1, 2, 0).detach().numpy()
+    h, w, c = scores.shape
+    # numpy compares float32 scores with the threshold rounded to float32, which may lie above it: one float32
+    # step lower keeps every score the exact test below keeps; only these few are then checked for a peak
+    low = np.nextafter(np.float32(score_threshold), np.float32(-np.inf))
+    flat = scores.reshape(-1)
+    index = np.flatnonzero(flat >= low)
+    row, rest = np.divmod(index, w * c)
+    col, cls = np.divmod(rest, c)
+    value = flat[index]
+    peak = np.ones(len(index), dtype=bool)
+    for dr, dc in ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)):
+        # a neighbour off the edge is clipped onto the window: max_pool2d's padding, never larger
+        peak &= value >= scores[np.clip(row + dr, 0, h - 1), np.clip(col + dc, 0, w - 1), cls]
+    best = np.flatnonzero(peak)[np.argsort(-value[peak], kind="stable")[:max_detections]]
+    sizes = box.permute(1, 2, 0).detach().numpy()[row[best], col[best]]
     out: list[Scored] = []
-    for value, index in zip(values.tolist(), indices.tolist(), strict=True):
-        if value < score_threshold:
-            break
-        cls, rest = divmod(index, h * w)
-        row, col = divmod(rest, w)
-        log_w, log_h, dx, dy = box[:, row, col].tolist()
-        cx, cy = (col + dx) * DETECTOR_STRIDE, (row + dy) * DETECTOR_STRIDE
+    for v, k, r, q, (log_w, log_h, dx, dy) in zip(value[best].tolist(), cls[best].tolist(), row[best].tolist(),
+                                                   col[best].tolist(), sizes.tolist(), strict=True):
+        if v < score_threshold:
+            continue
+        cx, cy = (q + dx) * DETECTOR_STRIDE, (r + dy) * DETECTOR_STRIDE
         bw, bh = _exp(log_w) * DETECTOR_STRIDE, _exp(log_h) * DETECTOR_STRIDE
         half_w, half_h = bw / 2, bh / 2
-        out.append((cls, value, ((cx - half_w) * scale_x, (cy - half_h) * scale_y,
-                                 (cx + half_w) * scale_x, (cy + half_h) * scale_y)))
+        out.append((k, v, ((cx - half_w) * scale_x, (cy - half_h) * scale_y,
+                           (cx + half_w) * scale_x, (cy + half_h) * scale_y)))
     return same_class_suppressed(out, nms_iou)
 
 
