@@ -66,6 +66,12 @@ def _resize_indices(start: int, stop: int, size: int) -> NDArray[np.int64]:
     return np.clip(np.floor(positions).astype(np.int64), start, max(start, stop - 1))
 
 
+def _resize_indices_many(starts: NDArray[np.int64], stops: NDArray[np.int64], size: int) -> NDArray[np.int64]:
+    """``_resize_indices`` of many ranges, one row each (the same arithmetic, so the same positions)."""
+    positions = starts[:, None] + (np.arange(size) + 0.5) * (stops - starts)[:, None] / size
+    return np.clip(np.floor(positions).astype(np.int64), starts[:, None], np.maximum(starts, stops - 1)[:, None])
+
+
 def expand_box(box: Box, margin: float, width: int, height: int) -> Box:
     x0, y0, x1, y1 = box
     mx, my = round((x1 - x0) * margin), round((y1 - y0) * margin)
@@ -101,6 +107,16 @@ def box_crop(rgb: NDArray[np.uint8], box: Box) -> NDArray[np.uint8]:
     return np.ascontiguousarray(crop_resize(rgb, region, BOX_CROP_SIZE).transpose(2, 0, 1))
 
 
+def box_crops(rgb: NDArray[np.uint8], boxes: list[Box]) -> NDArray[np.uint8]:
+    """``box_crop`` of many boxes of one frame, N x ``BOX_CROP_SIZE`` x ``BOX_CROP_SIZE`` x 3 (each crop's
+    pixels as ``box_crop``'s, channels last: the layout the box classifier runs in), from one gather."""
+    h, w = rgb.shape[:2]
+    regions = np.asarray([expand_box(b, CROP_MARGIN, w, h) for b in boxes], dtype=np.int64).reshape(-1, 4)
+    rows = _resize_indices_many(regions[:, 1], regions[:, 3], BOX_CROP_SIZE)
+    cols = _resize_indices_many(regions[:, 0], regions[:, 2], BOX_CROP_SIZE)
+    return rgb[rows[:, :, None], cols[:, None, :]]
+
+
 def box_features(depth: NDArray[np.float32], box: Box, intrinsics: Intrinsics, pose: Pose) -> NDArray[np.float32]:
     """``BOX_FEATURES`` floats: the box's place and shape in the frame, its depth percentiles and 3-D extent
     (as the relation model's) and its width and height in metres at its median depth: a book, a towel and a
@@ -114,64 +130,59 @@ def box_features(depth: NDArray[np.float32], box: Box, intrinsics: Intrinsics, p
 
 def box_features_many(depth: NDArray[np.float32], boxes: list[Box], intrinsics: Intrinsics,
                       pose: Pose) -> NDArray[np.float32]:
-    """``box_features`` of many boxes of one frame at once (N x ``BOX_FEATURES``): the percentiles of every box
-    from one sort instead of numpy calls per box (the detector's second stage reads up to 50 boxes a frame).
-    Equal to ``box_features`` up to float rounding (linear interpolation as numpy's)."""
+    """``box_features`` of many boxes of one frame at once (N x ``BOX_FEATURES``): the back-projection of every
+    box's points in one product and the percentiles read from each box's sorted values, instead of numpy calls
+    per feature (the detector's second stage reads up to 50 boxes a frame). Equal to ``box_features`` up to
+    float rounding (linear interpolation as numpy's); a box's row does not depend on the other boxes."""
     n = len(boxes)
     if n == 0:
         return np.zeros((0, BOX_FEATURES), dtype=np.float32)
     w, h = intrinsics.width, intrinsics.height
-    depth_values, depth_counts, grid_us, grid_vs = [], [], [], []
+    depth_sorted, grid_us, grid_vs, grid_d = [], [], [], []
     for x0, y0, x1, y1 in boxes:
         values = depth[y0:y1, x0:x1]
-        valid = values[values > 0]
-        depth_values.append(valid)
-        depth_counts.append(valid.size)
-        vs, us = np.mgrid[y0:y1:2, x0:x1:2]
-        grid_us.append(us.ravel())
-        grid_vs.append(vs.ravel())
-    d10, d50, d90 = _segment_quantiles(np.concatenate(depth_values).astype(np.float64), np.asarray(depth_counts),
-                                       (10.0, 50.0, 90.0)).T / DEPTH_SCALE
-    us = np.concatenate(grid_us)
-    vs = np.concatenate(grid_vs)
-    sizes = np.asarray([len(g) for g in grid_us])
-    d = depth[vs, us].astype(np.float64)
-    keep = d > 0
-    owner = np.repeat(np.arange(n), sizes)[keep]
-    us, vs, d = us[keep], vs[keep], d[keep]
+        depth_sorted.append(np.sort(values[values > 0]))
+        grid = depth[y0:y1:2, x0:x1:2]  # _box_points' pixels: every 2nd row and column
+        keep = grid > 0
+        vs, us = np.nonzero(keep)
+        grid_vs.append(vs * 2 + y0)
+        grid_us.append(us * 2 + x0)
+        grid_d.append(grid[keep])
+    depth_counts = np.asarray([len(v) for v in depth_sorted])
+    depth_q = _sorted_quantiles(np.concatenate(depth_sorted)[:, None], depth_counts, (10.0, 50.0, 90.0))
+    d10, d50, d90 = depth_q[:, :, 0].T / DEPTH_SCALE
+    us, vs = np.concatenate(grid_us), np.concatenate(grid_vs)
+    d = np.concatenate(grid_d).astype(np.float64)
     cam = np.stack([(us + 0.5 - intrinsics.cx) / intrinsics.fx * d, (vs + 0.5 - intrinsics.cy) / intrinsics.fy * d,
                     d], axis=1)
     rel = cam @ pose.rotation().T
-    counts = np.bincount(owner, minlength=n)
-    z = _segment_quantiles(rel[:, 2], counts, (10.0, 50.0, 90.0)) / DEPTH_SCALE
-    x = _segment_quantiles(rel[:, 0], counts, (10.0, 90.0))
-    y = _segment_quantiles(rel[:, 1], counts, (10.0, 90.0))
-    spread = np.hypot(x[:, 1] - x[:, 0], y[:, 1] - y[:, 0]) / DEPTH_SCALE
+    counts = np.asarray([len(g) for g in grid_d])
+    ends = np.cumsum(counts).tolist()
+    rel_q = _sorted_quantiles(np.concatenate([np.sort(rel[end - count:end], axis=0)  # each column on its own
+                                              for end, count in zip(ends, counts.tolist(), strict=True)]),
+                              counts, (10.0, 50.0, 90.0))
+    z = rel_q[:, :, 2] / DEPTH_SCALE
+    spread = np.hypot(rel_q[:, 2, 0] - rel_q[:, 0, 0], rel_q[:, 2, 1] - rel_q[:, 0, 1]) / DEPTH_SCALE
     box = np.asarray(boxes, dtype=np.float64)
     bw, bh = box[:, 2] - box[:, 0], box[:, 3] - box[:, 1]
     area = np.maximum(1.0, bw * bh)
     distance = d50 * DEPTH_SCALE
     out = np.stack([box[:, 0] / w, box[:, 1] / h, box[:, 2] / w, box[:, 3] / h, bw / w, bh / h,
-                    np.log(area / (w * h)) / 10.0, d10, d50, d90, np.asarray(depth_counts) / area,
+                    np.log(area / (w * h)) / 10.0, d10, d50, d90, depth_counts / area,
                     z[:, 0], z[:, 1], z[:, 2], spread, bw / intrinsics.fx * distance, bh / intrinsics.fy * distance],
                    axis=1)
     return out.astype(np.float32)
 
 
-def _segment_quantiles(values: NDArray[np.float64], counts: NDArray[np.int_],
-                       percentiles: tuple[float, ...]) -> NDArray[np.float64]:
-    """Per consecutive segment of ``values`` (segment k holds ``counts[k]`` of them), its percentiles with
-    numpy's default (linear) interpolation; 0 for an empty segment. One sort for every segment."""
+def _sorted_quantiles(ordered: NDArray[np.floating[Any]], counts: NDArray[np.int_],
+                      percentiles: tuple[float, ...]) -> NDArray[np.float64]:
+    """Per consecutive segment of the rows of ``ordered`` (segment k holds ``counts[k]`` rows, each column
+    sorted within its segment), each column's percentiles with numpy's default (linear) interpolation, in
+    float64: segments x percentiles x columns, 0 for an empty segment."""
     segments = len(counts)
-    out = np.zeros((segments, len(percentiles)))
-    if values.size == 0:
+    out = np.zeros((segments, len(percentiles), ordered.shape[1]))
+    if len(ordered) == 0:
         return out
-    owner = np.repeat(np.arange(segments), counts)
-    # one sort of a key that orders by segment, then by value (faster than lexsort; values closer than the
-    # key's resolution, ~1e-13 of the span, may swap, which moves a percentile by as little)
-    low = float(values.min())
-    span = float(values.max()) - low + 1.0
-    ordered = values[np.argsort(owner * span + (values - low))]
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
     filled = counts > 0
     size = counts[filled].astype(np.float64)
@@ -179,10 +190,10 @@ def _segment_quantiles(values: NDArray[np.float64], counts: NDArray[np.int_],
         q = p / 100.0
         virtual = size * q + (1.0 - q) - 1.0  # numpy's index for the linear method
         below = np.floor(virtual)
-        gamma = virtual - below
+        gamma = (virtual - below)[:, None]
         lo = np.clip(below.astype(np.int64), 0, counts[filled] - 1) + starts[filled]
         hi = np.clip(below.astype(np.int64) + 1, 0, counts[filled] - 1) + starts[filled]
-        a, b = ordered[lo], ordered[hi]
+        a, b = ordered[lo].astype(np.float64), ordered[hi].astype(np.float64)
         diff = b - a
         out[filled, j] = np.where(gamma >= 0.5, b - diff * (1.0 - gamma), a + diff * gamma)
     return out

@@ -38,3 +38,42 @@ def test_a_frames_box_features_are_computed_once_and_equal_fresh_ones() -> None:
     assert frame.features(a) is frame.features(a)  # the same object: not computed again
     with pytest.raises(TypeError):
         frame.features([1, 2, 6, 9])  # type: ignore[arg-type]  # a box is a tuple, hashable
+
+
+def test_many_crops_at_once_are_each_boxs_crop() -> None:
+    from ogamus.learning.features import box_crop, box_crops
+
+    rng = np.random.default_rng(7)
+    rgb = rng.integers(0, 256, (224, 224, 3), dtype=np.uint8)
+    boxes = [(0, 0, 224, 224), (0, 0, 1, 1), (223, 223, 224, 224), (10, 200, 12, 224), (100, 3, 180, 9)]
+    for _ in range(30):
+        x0, y0 = (int(v) for v in rng.integers(0, 222, 2))
+        boxes.append((x0, y0, int(min(224, x0 + rng.integers(1, 120))), int(min(224, y0 + rng.integers(1, 120)))))
+    crops = box_crops(rgb, boxes)
+    assert crops.dtype == np.uint8 and crops.shape == (len(boxes), 32, 32, 3)
+    assert np.array_equal(crops.transpose(0, 3, 1, 2), np.stack([box_crop(rgb, b) for b in boxes]))
+    assert box_crops(rgb, []).shape == (0, 32, 32, 3)
+
+
+def test_a_boxs_features_do_not_depend_on_the_other_boxes() -> None:
+    observation = contract_observations()[1]
+    h, w = observation.depth.shape
+    boxes = [(0, 0, w, h), (3, 4, 50, 61), (w // 2, h // 3, w - 1, h), (7, 7, 8, 9), (3, 4, 50, 61)]
+    many = box_features_many(observation.depth, boxes, observation.intrinsics, observation.pose)
+    for i, b in enumerate(boxes):
+        assert np.array_equal(many[i], box_features_many(observation.depth, [b], observation.intrinsics,
+                                                         observation.pose)[0])
+
+
+def test_percentiles_of_sorted_segments_are_numpys() -> None:
+    from ogamus.learning.features import _sorted_quantiles
+
+    rng = np.random.default_rng(5)
+    segments = [rng.normal(size=(n, 3)) for n in (1, 2, 0, 7, 100, 3)]
+    counts = np.asarray([len(s) for s in segments])
+    ordered = np.concatenate([np.sort(s, axis=0) for s in segments])
+    got = _sorted_quantiles(ordered, counts, (10.0, 50.0, 90.0))
+    assert got.shape == (len(segments), 3, 3)
+    for k, s in enumerate(segments):
+        expected = np.percentile(s, [10, 50, 90], axis=0) if len(s) else np.zeros((3, 3))
+        np.testing.assert_allclose(got[k], expected, rtol=0, atol=1e-12)  # numpy's lerp, up to rounding
