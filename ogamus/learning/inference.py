@@ -39,7 +39,7 @@ from ogamus.learning.checkpoints import ModelClasses
 from ogamus.learning.features import (
     RELATION_ITEMS,
     FrameBoxes,
-    box_crop,
+    box_crops,
     box_features_many,
     open_crop,
     open_features,
@@ -61,6 +61,9 @@ from ogamus.perception.detectors import detection_sort_key
 if TYPE_CHECKING:
     from ogamus.learning.config import LearnedDetectorConfig, LearnedPredictorConfig
 
+# the box classifier's outputs for a box are the same in every batch of at least this many (checked on this
+# torch's kernels; smaller batches round differently in the last bits)
+SAME_ROWS_BATCH = 4
 # ``open``: the log-odds the belief holds from the object's earlier views, times this, add to the crop's: an
 # open drawer or door seen edge-on looks closed in one view, not in all (chosen on validation recordings)
 OPEN_MEMORY = 0.7
@@ -196,8 +199,8 @@ class LearnedDetector:
             rows = np.clip(((np.arange(DETECTOR_INPUT) + 0.5) * h / DETECTOR_INPUT).astype(int), 0, h - 1)
             cols = np.clip(((np.arange(DETECTOR_INPUT) + 0.5) * w / DETECTOR_INPUT).astype(int), 0, w - 1)
             image = image[rows[:, None], cols[None, :]]
-        x = (torch.from_numpy(np.ascontiguousarray(image.transpose(2, 0, 1))).float()[None] / 255.0).to(
-            memory_format=torch.channels_last)
+        # H x W x 3 seen as 1 x 3 x H x W is already channels last, the layout the network runs in
+        x = torch.from_numpy(np.ascontiguousarray(image)).permute(2, 0, 1)[None].float() / 255.0
         floor = self.score_threshold if self.second is None else self.second.floor
         decoded = detect_batch(self.model, x, floor, self.max_detections, self.nms_iou, self.half_scale_min_side)[0]
         sx, sy = w / DETECTOR_INPUT, h / DETECTOR_INPUT
@@ -213,11 +216,22 @@ class LearnedDetector:
 
     def _reclassified(self, observation: Observation, boxes: list[Scored], second: SecondStage) -> list[Scored]:
         pixels = [(int(x0), int(y0), int(x1), int(y1)) for _, _, (x0, y0, x1, y1) in boxes]
-        crops = (torch.from_numpy(np.stack([box_crop(observation.rgb, b) for b in pixels])).float() / 255.0).to(
-            memory_format=torch.channels_last)
-        features = torch.from_numpy(box_features_many(observation.depth, pixels, observation.intrinsics,
+        # the classifier reads a box's crop and features, not its first-stage class, and the box size comes from
+        # one map for every class: the peaks of several classes at one place are one box, classified once
+        # (about 40 % of them). A batch of SAME_ROWS_BATCH or more gives each box the same outputs whatever else
+        # is in it (fewer take other matrix kernels, different in the last bits), so the distinct boxes are
+        # padded up to it, and fewer boxes than that are classified as they come.
+        batch, rows = pixels, list(range(len(pixels)))
+        if len(pixels) >= SAME_ROWS_BATCH:
+            batch = list(dict.fromkeys(pixels))
+            where = {b: i for i, b in enumerate(batch)}
+            rows = [where[b] for b in pixels]
+            batch += batch[:1] * (SAME_ROWS_BATCH - len(batch))
+        # channels last, as the crops are gathered
+        crops = torch.from_numpy(box_crops(observation.rgb, batch)).permute(0, 3, 1, 2).float() / 255.0
+        features = torch.from_numpy(box_features_many(observation.depth, batch, observation.intrinsics,
                                                       observation.pose))
-        probabilities = torch.softmax(second.model(crops, features), dim=1)
+        probabilities = torch.softmax(second.model(crops, features)[rows], dim=1)
         classes, scores = second_stage(torch.tensor([s for _, s, _ in boxes]), probabilities, second.alpha)
         return same_class_suppressed([(c, s, box) for c, s, (_, _, box) in zip(classes.tolist(), scores.tolist(),
                                                                                boxes, strict=True)], self.nms_iou)
