@@ -138,29 +138,29 @@ def box_features_many(depth: NDArray[np.float32], boxes: list[Box], intrinsics: 
     if n == 0:
         return np.zeros((0, BOX_FEATURES), dtype=np.float32)
     w, h = intrinsics.width, intrinsics.height
-    depth_sorted, grid_us, grid_vs, grid_d = [], [], [], []
+    # a pixel's camera-frame x and y over its depth, per column and row: _box_points' arithmetic, once a frame
+    across = np.broadcast_to((np.arange(depth.shape[1]) + 0.5 - intrinsics.cx) / intrinsics.fx, depth.shape)
+    down = np.broadcast_to(((np.arange(depth.shape[0]) + 0.5 - intrinsics.cy) / intrinsics.fy)[:, None], depth.shape)
+    depth_sorted, grid_x, grid_y, grid_d = [], [], [], []
     for x0, y0, x1, y1 in boxes:
         values = depth[y0:y1, x0:x1]
-        depth_sorted.append(np.sort(values[values > 0]))
-        grid = depth[y0:y1:2, x0:x1:2]  # _box_points' pixels: every 2nd row and column
-        keep = grid > 0
-        vs, us = np.nonzero(keep)
-        grid_vs.append(vs * 2 + y0)
-        grid_us.append(us * 2 + x0)
-        grid_d.append(grid[keep])
+        valid = values > 0
+        depth_sorted.append(np.sort(values[valid]))
+        keep = valid[::2, ::2]  # _box_points' pixels: every 2nd row and column
+        grid_x.append(across[y0:y1:2, x0:x1:2][keep])
+        grid_y.append(down[y0:y1:2, x0:x1:2][keep])
+        grid_d.append(values[::2, ::2][keep])
     depth_counts = np.asarray([len(v) for v in depth_sorted])
-    depth_q = _sorted_quantiles(np.concatenate(depth_sorted)[:, None], depth_counts, (10.0, 50.0, 90.0))
+    depth_q = _sorted_quantiles(np.concatenate(depth_sorted)[None], depth_counts, (10.0, 50.0, 90.0))
     d10, d50, d90 = depth_q[:, :, 0].T / DEPTH_SCALE
-    us, vs = np.concatenate(grid_us), np.concatenate(grid_vs)
     d = np.concatenate(grid_d).astype(np.float64)
-    cam = np.stack([(us + 0.5 - intrinsics.cx) / intrinsics.fx * d, (vs + 0.5 - intrinsics.cy) / intrinsics.fy * d,
-                    d], axis=1)
+    cam = np.stack([np.concatenate(grid_x) * d, np.concatenate(grid_y) * d, d], axis=1)
     rel = cam @ pose.rotation().T
     counts = np.asarray([len(g) for g in grid_d])
-    ends = np.cumsum(counts).tolist()
-    rel_q = _sorted_quantiles(np.concatenate([np.sort(rel[end - count:end], axis=0)  # each column on its own
-                                              for end, count in zip(ends, counts.tolist(), strict=True)]),
-                              counts, (10.0, 50.0, 90.0))
+    by_axis = np.ascontiguousarray(rel.T)  # each box's x, y and z sorted in place, each a contiguous run
+    for end, count in zip(np.cumsum(counts).tolist(), counts.tolist(), strict=True):
+        by_axis[:, end - count:end].sort(axis=1)
+    rel_q = _sorted_quantiles(by_axis, counts, (10.0, 50.0, 90.0))
     z = rel_q[:, :, 2] / DEPTH_SCALE
     spread = np.hypot(rel_q[:, 2, 0] - rel_q[:, 0, 0], rel_q[:, 2, 1] - rel_q[:, 0, 1]) / DEPTH_SCALE
     box = np.asarray(boxes, dtype=np.float64)
@@ -176,12 +176,12 @@ def box_features_many(depth: NDArray[np.float32], boxes: list[Box], intrinsics: 
 
 def _sorted_quantiles(ordered: NDArray[np.floating[Any]], counts: NDArray[np.int_],
                       percentiles: tuple[float, ...]) -> NDArray[np.float64]:
-    """Per consecutive segment of the rows of ``ordered`` (segment k holds ``counts[k]`` rows, each column
-    sorted within its segment), each column's percentiles with numpy's default (linear) interpolation, in
-    float64: segments x percentiles x columns, 0 for an empty segment."""
+    """Per consecutive segment of the columns of ``ordered`` (segment k holds ``counts[k]`` of them, each row
+    sorted within each segment), each row's percentiles with numpy's default (linear) interpolation, in
+    float64: segments x percentiles x rows, 0 for an empty segment."""
     segments = len(counts)
-    out = np.zeros((segments, len(percentiles), ordered.shape[1]))
-    if len(ordered) == 0:
+    out = np.zeros((segments, len(percentiles), ordered.shape[0]))
+    if ordered.shape[1] == 0:
         return out
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
     filled = counts > 0
@@ -190,12 +190,12 @@ def _sorted_quantiles(ordered: NDArray[np.floating[Any]], counts: NDArray[np.int
         q = p / 100.0
         virtual = size * q + (1.0 - q) - 1.0  # numpy's index for the linear method
         below = np.floor(virtual)
-        gamma = (virtual - below)[:, None]
+        gamma = virtual - below
         lo = np.clip(below.astype(np.int64), 0, counts[filled] - 1) + starts[filled]
         hi = np.clip(below.astype(np.int64) + 1, 0, counts[filled] - 1) + starts[filled]
-        a, b = ordered[lo].astype(np.float64), ordered[hi].astype(np.float64)
+        a, b = ordered[:, lo].astype(np.float64), ordered[:, hi].astype(np.float64)
         diff = b - a
-        out[filled, j] = np.where(gamma >= 0.5, b - diff * (1.0 - gamma), a + diff * gamma)
+        out[filled, j] = np.where(gamma >= 0.5, b - diff * (1.0 - gamma), a + diff * gamma).T
     return out
 
 

@@ -71,7 +71,7 @@ def test_percentiles_of_sorted_segments_are_numpys() -> None:
     rng = np.random.default_rng(5)
     segments = [rng.normal(size=(n, 3)) for n in (1, 2, 0, 7, 100, 3)]
     counts = np.asarray([len(s) for s in segments])
-    ordered = np.concatenate([np.sort(s, axis=0) for s in segments])
+    ordered = np.concatenate([np.sort(s, axis=0) for s in segments]).T
     got = _sorted_quantiles(ordered, counts, (10.0, 50.0, 90.0))
     assert got.shape == (len(segments), 3, 3)
     for k, s in enumerate(segments):
