@@ -199,8 +199,8 @@ class LearnedDetector:
             rows = np.clip(((np.arange(DETECTOR_INPUT) + 0.5) * h / DETECTOR_INPUT).astype(int), 0, h - 1)
             cols = np.clip(((np.arange(DETECTOR_INPUT) + 0.5) * w / DETECTOR_INPUT).astype(int), 0, w - 1)
             image = image[rows[:, None], cols[None, :]]
-        # H x W x 3 seen as 1 x 3 x H x W is already channels last, the layout the network runs in
-        x = torch.from_numpy(np.ascontiguousarray(image)).permute(2, 0, 1)[None].float() / 255.0
+        # 1 x H x W x 3 seen as 1 x 3 x H x W is already channels last, the layout the network runs in
+        x = torch.from_numpy(np.ascontiguousarray(image)[None]).permute(0, 3, 1, 2).float() / 255.0
         floor = self.score_threshold if self.second is None else self.second.floor
         decoded = detect_batch(self.model, x, floor, self.max_detections, self.nms_iou, self.half_scale_min_side)[0]
         sx, sy = w / DETECTOR_INPUT, h / DETECTOR_INPUT
