@@ -186,13 +186,14 @@ def _sorted_quantiles(ordered: NDArray[np.floating[Any]], counts: NDArray[np.int
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
     filled = counts > 0
     size = counts[filled].astype(np.float64)
+    last = counts[filled] - 1
     for j, p in enumerate(percentiles):
         q = p / 100.0
         virtual = size * q + (1.0 - q) - 1.0  # numpy's index for the linear method
         below = np.floor(virtual)
         gamma = virtual - below
-        lo = np.clip(below.astype(np.int64), 0, counts[filled] - 1) + starts[filled]
-        hi = np.clip(below.astype(np.int64) + 1, 0, counts[filled] - 1) + starts[filled]
+        lo = np.minimum(np.maximum(below.astype(np.int64), 0), last) + starts[filled]
+        hi = np.minimum(np.maximum(below.astype(np.int64) + 1, 0), last) + starts[filled]
         a, b = ordered[:, lo].astype(np.float64), ordered[:, hi].astype(np.float64)
         diff = b - a
         out[filled, j] = np.where(gamma >= 0.5, b - diff * (1.0 - gamma), a + diff * gamma).T

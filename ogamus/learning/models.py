@@ -196,12 +196,20 @@ def detect_batch(model: nn.Module, images: torch.Tensor, score_threshold: float,
     found = [decode_detections(heat[j], box[j], score_threshold, max_detections, 1.0, 1.0, nms_iou)
              for j in range(len(images))]
     if half_scale_min_side:
-        heat, box = model(F.avg_pool2d(images, 2))
+        heat, box = model(half_size(images))
         for j in range(len(images)):
             big = [d for d in decode_detections(heat[j], box[j], score_threshold, max_detections, 2.0, 2.0, nms_iou)
                    if max(d[2][2] - d[2][0], d[2][3] - d[2][1]) >= half_scale_min_side]
             found[j] = same_class_suppressed(found[j] + big, nms_iou)[:max_detections]
     return found
+
+
+def half_size(images: torch.Tensor) -> torch.Tensor:
+    """``F.avg_pool2d(images, 2)`` of a N x C x H x W batch, the same sums in the same order then halved twice,
+    from four strided views: avg_pool2d's loop over each pixel's channels is slow for 3 channels last."""
+    h, w = images.shape[-2] // 2 * 2, images.shape[-1] // 2 * 2
+    return (images[..., 0:h:2, 0:w:2] + images[..., 0:h:2, 1:w:2] + images[..., 1:h:2, 0:w:2]
+            + images[..., 1:h:2, 1:w:2]) / 4
 
 
 def same_class_suppressed(boxes: list[Scored], nms_iou: float) -> list[Scored]:
@@ -234,9 +242,11 @@ def decode_detections(heatmap: torch.Tensor, box: torch.Tensor, score_threshold:
     col, cls = np.divmod(rest, c)
     value = flat[index]
     peak = np.ones(len(index), dtype=bool)
-    for dr, dc in ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)):
-        # a neighbour off the edge is clipped onto the window: max_pool2d's padding, never larger
-        peak &= value >= scores[np.clip(row + dr, 0, h - 1), np.clip(col + dc, 0, w - 1), cls]
+    # a neighbour off the edge is moved back onto the window: as max_pool2d's padding, never larger
+    rows = (np.maximum(row - 1, 0), row, np.minimum(row + 1, h - 1))
+    cols = (np.maximum(col - 1, 0), col, np.minimum(col + 1, w - 1))
+    for dr, dc in ((0, 0), (0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1), (2, 2)):
+        peak &= value >= scores[rows[dr], cols[dc], cls]
     best = np.flatnonzero(peak)[np.argsort(-value[peak], kind="stable")[:max_detections]]
     sizes = box.permute(1, 2, 0).detach().numpy()[row[best], col[best]]
     out: list[Scored] = []

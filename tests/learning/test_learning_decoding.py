@@ -12,6 +12,7 @@ from ogamus.learning.models import (
     DETECTOR_STRIDE,
     Scored,
     decode_detections,
+    half_size,
     pixel_box,
     same_class_suppressed,
     second_stage,
@@ -107,3 +108,15 @@ def test_the_second_stage_classifies_each_distinct_box_once_with_the_outputs_of_
                                                                        strict=True)], detector.nms_iou)
         with torch.no_grad():
             assert detector._reclassified(observation, boxes, second) == expected
+
+
+@pytest.mark.parametrize("channels_last", [True, False])
+def test_the_half_size_frame_is_avg_pool2ds(channels_last: bool) -> None:
+    generator = torch.Generator().manual_seed(2)
+    for shape in ((1, 3, 224, 224), (2, 3, 224, 224), (1, 5, 17, 10)):
+        images = torch.randint(0, 256, shape, generator=generator).float() / 255.0
+        if channels_last:
+            images = images.to(memory_format=torch.channels_last)
+        assert torch.equal(half_size(images), F.avg_pool2d(images, 2))
+        noise = torch.rand(shape, generator=generator) * 1e3 - 500.0
+        assert torch.equal(half_size(noise), F.avg_pool2d(noise, 2))
