@@ -50,12 +50,18 @@ _GOLDEN = 0.618033988749895
 FIRST_UNKNOWN_CLASS_ID = 1000  # class ids of names outside CLASSES start here (a plug-in's own classes)
 
 
+_CLASS_IDS = {cls: i for i, cls in enumerate(CLASSES, 1)}
+
+
 def class_id(cls: str) -> int:
     """A stable positive id per class name (``CLASSES`` order, 1-based; others hashed above 1000): the class id
     of a segmentation image and its legend, the same in every recording and run."""
+    known = _CLASS_IDS.get(cls)
+    if known is not None:
+        return known
     import zlib
 
-    return CLASSES.index(cls) + 1 if cls in CLASSES else FIRST_UNKNOWN_CLASS_ID + zlib.crc32(cls.encode()) % 997
+    return FIRST_UNKNOWN_CLASS_ID + zlib.crc32(cls.encode()) % 997
 
 
 def class_colour(cls: str) -> tuple[int, int, int]:
