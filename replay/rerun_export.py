@@ -4,7 +4,9 @@
 (``ogamus run|eval|branch --rerun``) hands it the agent's own step records as they happen; the export
 (``to_rerun`` / ``export_rrd``, used by ``ogamus view`` and the demo) feeds it the same records read back
 from the MCAP file. Everything goes through the ``RecordingStream`` the observer was given or made (never
-the global ``rr.log``). Entity tree (``world`` is the map frame, z up, metres)::
+the global ``rr.log``). What changes at every step is sent as columns (``ColumnLog``, ``send_columns``): after
+each step live, every ``EXPORT_FLUSH_STEPS`` steps in an export; the stored cells are the same. Entity tree
+(``world`` is the map frame, z up, metres)::
 
     /                              AnnotationContext (static): one id, label and colour per class
     world                          ViewCoordinates.RIGHT_HAND_Z_UP (static)
@@ -60,6 +62,7 @@ from ogamus.core import (
     EpisodeInfo,
     EpisodeResult,
     GridSnapshot,
+    GroundTruth,
     GTObject,
     ObjectBelief,
     StepRecord,
@@ -69,7 +72,7 @@ from ogamus.core.types import NavigationRecord
 from recorder import topics as T
 from recorder.reader import EpisodeReader
 from replay.errors import ReplayError
-from replay.style import class_colour, class_id, goal_classes, goal_relevant
+from replay.style import class_colour, class_id, goal_classes
 
 if TYPE_CHECKING:
     import rerun as rr
@@ -99,6 +102,7 @@ MAX_CAMERA_LABELS = 3  # labels in the camera view besides the goal classes': th
 LABEL_MIN_AREA = 0.04  # a detection box may be labelled when it covers this share of the frame (goal classes always)
 SEGMENTATION_OPACITY = 0.35
 VIEW_STRIDE = 4  # the current frame in the 3-D view: every 4th pixel (3,136 coloured points at 224 x 224)
+EXPORT_FLUSH_STEPS = 64  # an export sends its columns every 64 steps: few SDK calls, the frames held bounded
 SERIES_REFRESH = 10  # steps: a goal atom's value is logged again after this many steps without a change
 SERIES_COLOURS = ((66, 133, 244), (234, 67, 53), (251, 188, 5), (52, 168, 83), (171, 71, 188), (0, 172, 193),
                   (255, 112, 67), (158, 157, 36), (92, 107, 192), (240, 98, 146))  # an atom and its truth: one colour
@@ -200,8 +204,14 @@ def _fmt(v: Iterable[float]) -> str:
     return ", ".join(f"{x:.2f}" for x in v)
 
 
+def goal_objects(belief: Belief, relevant: set[str]) -> set[str]:
+    """The ids of the belief's objects of a goal class: an atom over one of them is goal-relevant
+    (``goal_relevant``), tested as a set intersection."""
+    return {oid for oid, cls in {o.id: o.cls for o in belief.objects}.items() if cls in relevant}
+
+
 def belief_markdown(belief: Belief, title: str, relevant: set[str]) -> str:
-    classes = {o.id: o.cls for o in belief.objects}
+    goal_ids = goal_objects(belief, relevant)
     lines = [f"### {title} — step {belief.step}", "",
              f"holding **{belief.holding or '-'}** · {len(belief.objects)} objects · "
              f"{len(belief.probabilities)} atoms with p · {len(belief.state)} in the state", ""]
@@ -211,11 +221,11 @@ def belief_markdown(belief: Belief, title: str, relevant: set[str]) -> str:
             name = f"**{o.id}**" if o.cls in relevant else o.id
             lines.append(f"| {name} | {o.cls} | {_fmt(o.position)} | {o.sightings} | {'✓' if o.seen_now else ''} |")
         lines.append("")
-    rows = sorted(belief.probabilities, key=lambda ap: (not goal_relevant(ap[0], classes, relevant), ap[0]))
+    rows = sorted(belief.probabilities, key=lambda ap: (goal_ids.isdisjoint(ap[0].args), ap[0].order()))
     if rows:
         lines += ["| atom | p | in state |", "|---|---:|:-:|"]
         for atom, p in rows[:MAX_TABLE_ATOMS]:
-            name = f"**{atom}**" if goal_relevant(atom, classes, relevant) else str(atom)
+            name = str(atom) if goal_ids.isdisjoint(atom.args) else f"**{atom}**"
             lines.append(f"| {name} | {p:.3f} | {'✓' if atom in belief.state else ''} |")
         if len(rows) > MAX_TABLE_ATOMS:
             lines.append(f"| … {len(rows) - MAX_TABLE_ATOMS} more | | |")
@@ -328,6 +338,84 @@ def _ring(x: float, y: float, radius: float, z: float, n: int = 48) -> list[tupl
             for i in range(n + 1)]
 
 
+# --------------------------------------------------------------------------- columns
+
+
+class _Field:
+    """One component's values over the rows of a ``ColumnLog`` entry, and how many each row has."""
+
+    __slots__ = ("arrays", "lengths", "values")
+
+    def __init__(self) -> None:
+        self.values: list[Any] = []
+        self.arrays: list[np.ndarray[Any, Any]] = []
+        self.lengths: list[int] = []
+
+    def add(self, value: Sequence[Any] | np.ndarray[Any, Any]) -> None:
+        if isinstance(value, np.ndarray):
+            self.arrays.append(value)
+        else:
+            self.values.extend(value)
+        self.lengths.append(len(value))
+
+    def batch(self) -> Any:
+        if self.arrays and self.values:
+            raise ValueError("a column's rows are all arrays or all sequences")
+        return np.concatenate(self.arrays) if self.arrays else self.values
+
+
+class _Rows:
+    __slots__ = ("fields", "steps", "times")
+
+    def __init__(self, names: Iterable[str]) -> None:
+        self.steps: list[int] = []
+        self.times: list[float] = []
+        self.fields = {name: _Field() for name in names}
+
+
+class ColumnLog:
+    """What ``EpisodeLogger`` logs at every step, kept as columns and sent with ``send_columns``: one call per
+    entity, archetype and component for many steps. One ``rec.log`` a step and entity cost the SDK more than
+    everything else an export does (building the archetype, converting it to Arrow, handing it to the batcher).
+
+    ``add(entity, archetype, **fields)`` takes one row at the current step: each field a batch (a sequence or an
+    array, a scalar component in a list of one), converted by ``archetype.columns`` as ``archetype(...)`` would;
+    every row of an entity and archetype has the same fields. ``flush`` sends them at the steps they were added."""
+
+    def __init__(self, rr: Any, rec: rr.RecordingStream) -> None:
+        self.rr = rr
+        self.rec = rec
+        self.pending: dict[tuple[str, Any], _Rows] = {}
+        self.step = 0
+        self.time = 0.0
+        self.steps = 0  # steps since the last flush
+
+    def at(self, step: int, time: float) -> None:
+        self.step, self.time = step, time
+        self.steps += 1
+
+    def add(self, entity: str, archetype: Any, **fields: Sequence[Any] | np.ndarray[Any, Any]) -> None:
+        rows = self.pending.get((entity, archetype))
+        if rows is None:
+            rows = self.pending[(entity, archetype)] = _Rows(fields)
+        elif rows.fields.keys() != fields.keys():
+            raise ValueError(f"{entity}: every row of a {archetype.__name__} column has the same fields")
+        rows.steps.append(self.step)
+        rows.times.append(self.time)
+        for name, value in fields.items():
+            rows.fields[name].add(value)
+
+    def flush(self) -> None:
+        rr = self.rr
+        for (entity, archetype), rows in self.pending.items():
+            columns = [column for name, field in rows.fields.items()
+                       for column in archetype.columns(**{name: field.batch()}).partition(field.lengths)]
+            self.rec.send_columns(entity, indexes=[rr.TimeColumn("step", sequence=rows.steps),
+                                                   rr.TimeColumn("sim_time", duration=rows.times)], columns=columns)
+        self.pending.clear()
+        self.steps = 0
+
+
 # --------------------------------------------------------------------------- one episode
 
 
@@ -337,11 +425,13 @@ class EpisodeLogger:
     finished recording has."""
 
     def __init__(self, rec: rr.RecordingStream, info: EpisodeInfo, *, compare: bool = False,
-                 notes: Sequence[str] = (), blueprint: bool = True) -> None:
+                 notes: Sequence[str] = (), blueprint: bool = True, flush_every: int = 1) -> None:
         import rerun as rr
 
         self.rr = rr
         self.rec = rec
+        self.columns = ColumnLog(rr, rec)
+        self.flush_every = max(1, flush_every)  # steps between sends: 1 live (the viewer follows), more in an export
         self.info = info
         self.compare = compare
         self.notes = list(notes)
@@ -361,6 +451,7 @@ class EpisodeLogger:
         self.series: dict[str, list[Atom]] = {LOGGED: [], REPLAYED: []}
         self.series_style: set[tuple[str, Atom]] = set()
         self.series_values: dict[tuple[str, Atom], tuple[float, int]] = {}  # last value logged and its step
+        self.series_paths: dict[tuple[str, Atom], str] = {}
         self.present: dict[str, set[Atom]] = {LOGGED: set(), REPLAYED: set()}
         self.framed = False
         self.last_step = 0
@@ -409,6 +500,7 @@ class EpisodeLogger:
         rec = self.rec
         rec.set_time("step", sequence=record.step)
         rec.set_time("sim_time", duration=record.time)
+        self.columns.at(record.step, record.time)
         self.last_step = record.step
         truth = record.observation.ground_truth
         self._see_classes([o.cls for o in record.belief.objects] + [d.cls for d in record.detections]
@@ -427,23 +519,22 @@ class EpisodeLogger:
         beliefs = [(LOGGED, record.belief, record.detections)]
         if other is not None:
             beliefs.append((REPLAYED, other.belief, other.detections))
-        matching = None
-        if truth is not None and truth.objects:
-            matching = {which: match_objects(belief.objects, truth.objects) for which, belief, _ in beliefs}
         for which, belief, detections in beliefs:
             self.detections(which, detections, record.observation.intrinsics)
             self.objects(which, belief)
             self.belief(which, belief)
-            self.atoms(which, belief, None if matching is None or truth is None else (matching[which], truth.atoms))
+            self.atoms(which, belief, truth if which == LOGGED else None)
         self.plan_and_action(record)
         self.state(record)
+        if self.columns.steps >= self.flush_every:
+            self.columns.flush()
 
     def camera(self, record: StepRecord) -> None:
-        rr, rec = self.rr, self.rec
+        rr, rec, columns = self.rr, self.rec, self.columns
         obs = record.observation
         pose = obs.pose
-        rec.log("world/camera", rr.Transform3D(translation=pose.position, mat3x3=pose.rotation(),
-                                               relation=rr.TransformRelation.ParentFromChild))
+        columns.add("world/camera", rr.Transform3D, translation=[pose.position], mat3x3=pose.rotation()[None],
+                    relation=[rr.TransformRelation.ParentFromChild])
         if obs.intrinsics != self.intrinsics:
             k = obs.intrinsics
             rec.log("world/camera", rr.Pinhole(image_from_camera=k.matrix(), resolution=[k.width, k.height],
@@ -451,42 +542,45 @@ class EpisodeLogger:
             self.intrinsics = k
         jpeg = obs.rgb_jpeg
         if jpeg:
-            rec.log("world/camera/rgb", rr.EncodedImage(contents=jpeg, media_type="image/jpeg"))
+            columns.add("world/camera/rgb", rr.EncodedImage, blob=[jpeg], media_type=["image/jpeg"])
         elif obs.rgb.size:
             rec.log("world/camera/rgb", rr.Image(obs.rgb))
         if obs.depth.size:
-            rec.log("world/camera/depth", rr.DepthImage(obs.depth, meter=1.0, colormap=rr.components.Colormap.Turbo))
+            columns.add("world/camera/depth", rr.DepthImage, buffer=[obs.depth.tobytes()],
+                        format=[_image_format(rr, obs.depth)], meter=[1.0], colormap=[rr.components.Colormap.Turbo])
         if obs.depth.size and obs.rgb.size and obs.rgb.shape[:2] == obs.depth.shape:
             points, colours = view_cloud(obs)
-            rec.log("world/view", rr.Points3D(points, colors=colours, radii=0.02))
+            columns.add("world/view", rr.Points3D, positions=points, colors=colours, radii=[0.02])
         truth = obs.ground_truth
         if truth is not None and truth.instance_mask.size:
-            rec.log("world/camera/segmentation", rr.SegmentationImage(
-                class_image(truth.instance_mask, truth.objects), opacity=SEGMENTATION_OPACITY))
+            classes = class_image(truth.instance_mask, truth.objects)
+            columns.add("world/camera/segmentation", rr.SegmentationImage, buffer=[classes.tobytes()],
+                        format=[_image_format(rr, classes)], opacity=[SEGMENTATION_OPACITY])
         position = (pose.x, pose.y, FLOOR_Z)
         if not self.trajectory or self.trajectory[-1] != position:
             self.trajectory.append(position)
-            rec.log("world/trajectory", rr.LineStrips3D([self.trajectory], colors=[TRAJECTORY_COLOUR], radii=0.015))
+            columns.add("world/trajectory", rr.LineStrips3D, strips=[list(self.trajectory)],
+                        colors=[TRAJECTORY_COLOUR], radii=[0.015])
 
     def detections(self, which: str, detections: Sequence[Detection], intrinsics: Any) -> None:
         rr = self.rr
-        self.rec.log(f"world/camera/detections/{which}", rr.Boxes2D(
-            array=[list(d.bbox) for d in detections], array_format=rr.Box2DFormat.XYXY,
-            labels=camera_labels(detections, self.relevant, intrinsics.width * intrinsics.height),
-            class_ids=[class_id(d.cls) for d in detections], show_labels=True))
+        centers, half_sizes = _xyxy_boxes([d.bbox for d in detections])
+        self.columns.add(f"world/camera/detections/{which}", rr.Boxes2D, centers=centers, half_sizes=half_sizes,
+                         labels=camera_labels(detections, self.relevant, intrinsics.width * intrinsics.height),
+                         class_ids=[class_id(d.cls) for d in detections], show_labels=[True])
 
     def objects(self, which: str, belief: Belief) -> None:
-        rr, rec = self.rr, self.rec
+        rr, columns = self.rr, self.columns
         objects = belief.objects
-        rec.log(f"world/{which}/objects", rr.Points3D(
-            [o.position for o in objects], labels=[self._object_label(o, belief) for o in objects],
-            class_ids=[class_id(o.cls) for o in objects],
-            radii=[0.06 if o.sightings >= self.min_sightings else 0.03 for o in objects], show_labels=True))
-        boxed = [o for o in objects if o.bounds is not None]
-        rec.log(f"world/{which}/extents", rr.Boxes3D(
-            mins=[o.bounds[0] for o in boxed if o.bounds is not None],
-            sizes=[tuple(hi - lo for lo, hi in zip(*o.bounds, strict=True)) for o in boxed if o.bounds is not None],
-            class_ids=[class_id(o.cls) for o in boxed], radii=0.005, show_labels=False))
+        columns.add(f"world/{which}/objects", rr.Points3D, positions=[o.position for o in objects],
+                    labels=[self._object_label(o, belief) for o in objects],
+                    class_ids=[class_id(o.cls) for o in objects],
+                    radii=[0.06 if o.sightings >= self.min_sightings else 0.03 for o in objects], show_labels=[True])
+        bounds = [(o.cls, o.bounds) for o in objects if o.bounds is not None]
+        centers, half_sizes = _min_size_boxes([lo for _, (lo, _) in bounds],
+                                              [tuple(hi - lo for lo, hi in zip(*b, strict=True)) for _, b in bounds])
+        columns.add(f"world/{which}/extents", rr.Boxes3D, centers=centers, half_sizes=half_sizes,
+                    class_ids=[class_id(cls) for cls, _ in bounds], radii=[0.005], show_labels=[False])
 
     def _object_label(self, o: ObjectBelief, belief: Belief) -> str:
         """Labels only on what is in view, held, or of a goal class: 40 labels at once cannot be read."""
@@ -511,14 +605,14 @@ class EpisodeLogger:
         rr = self.rr
         shown = crop_grid(grid)
         rows, cols = shown.cells.shape
-        self.rec.log("world/map", rr.GridMap(
-            data=shown.cells.astype("int8").tobytes(),
-            format=rr.components.ImageFormat(width=cols, height=rows, color_model="L", channel_datatype="U8"),
-            cell_size=shown.resolution, translation=[shown.origin_x, shown.origin_y, 0.0],
-            colormap=rr.components.Colormap.RvizMap, opacity=0.8))
+        self.columns.add("world/map", rr.GridMap, data=[shown.cells.astype("int8").tobytes()],
+                         format=[rr.components.ImageFormat(width=cols, height=rows, color_model="L",
+                                                           channel_datatype="U8")],
+                         cell_size=[shown.resolution], translation=[(shown.origin_x, shown.origin_y, 0.0)],
+                         colormap=[rr.components.Colormap.RvizMap], opacity=[0.8])
 
     def navigation(self, nav: NavigationRecord | None) -> None:
-        rr, rec = self.rr, self.rec
+        rr, rec, columns = self.rr, self.rec, self.columns
         if nav is not None and nav.blocked:
             self.blocked += [p for p in nav.blocked if p not in self.blocked]
             rec.log("world/nav/blocked", rr.Boxes3D(centers=[(x, y, 0.05) for x, y in self.blocked],
@@ -527,56 +621,61 @@ class EpisodeLogger:
                                                     fill_mode=rr.components.FillMode.Solid))
         if nav is None or nav.goal is None:
             if self.path_shown:
-                rec.log("world/nav/path", rr.Clear(recursive=False))
-                rec.log("world/nav/goal", rr.Clear(recursive=True))
+                columns.add("world/nav/path", rr.Clear, is_recursive=[False])
+                columns.add("world/nav/goal", rr.Clear, is_recursive=[True])
                 self.path_shown = False
             return
         if nav.path:
-            rec.log("world/nav/path", rr.LineStrips3D([[(x, y, PATH_Z) for x, y in nav.path]], colors=[PATH_COLOUR],
-                                                      radii=0.025))
+            columns.add("world/nav/path", rr.LineStrips3D, strips=[[(x, y, PATH_Z) for x, y in nav.path]],
+                        colors=[PATH_COLOUR], radii=[0.025])
         else:
-            rec.log("world/nav/path", rr.Clear(recursive=False))
+            columns.add("world/nav/path", rr.Clear, is_recursive=[False])
         x, y, radius = nav.goal
         label = nav.purpose + (f": {nav.target_id}" if nav.target_id else "")
-        rec.log("world/nav/goal", rr.LineStrips3D([_ring(x, y, max(radius, 0.1), PATH_Z)], colors=[GOAL_COLOUR],
-                                                  radii=0.02))
-        rec.log("world/nav/goal/centre", rr.Points3D([(x, y, PATH_Z)], colors=[GOAL_COLOUR], radii=0.07,
-                                                     labels=[label], show_labels=True))
+        columns.add("world/nav/goal", rr.LineStrips3D, strips=[_ring(x, y, max(radius, 0.1), PATH_Z)],
+                    colors=[GOAL_COLOUR], radii=[0.02])
+        columns.add("world/nav/goal/centre", rr.Points3D, positions=[(x, y, PATH_Z)], colors=[GOAL_COLOUR],
+                    radii=[0.07], labels=[label], show_labels=[True])
         self.path_shown = True
 
     def belief(self, which: str, belief: Belief) -> None:
         rr = self.rr
         title = "Logged belief" if which == LOGGED else "Re-analysed belief"
-        self.rec.log(f"belief/{which}", rr.TextDocument(belief_markdown(belief, title, self.relevant),
-                                                        media_type=rr.MediaType.MARKDOWN))
+        self.columns.add(f"belief/{which}", rr.TextDocument, text=[belief_markdown(belief, title, self.relevant)],
+                         media_type=[rr.MediaType.MARKDOWN])
 
     def plan_and_action(self, record: StepRecord) -> None:
-        rr, rec = self.rr, self.rec
+        rr, columns = self.rr, self.columns
         plan = record.plan
         if plan is not None and (plan != self.plan or plan.replanned):
-            rec.log("plan", rr.TextDocument(_plan_markdown(record), media_type=rr.MediaType.MARKDOWN))
+            columns.add("plan", rr.TextDocument, text=[_plan_markdown(record)], media_type=[rr.MediaType.MARKDOWN])
             if plan.replanned:
-                rec.log("log/plan", rr.TextLog(f"step {record.step}: replanned ({plan.status}): "
-                                               + " ".join(plan.actions[:8]), level=rr.TextLogLevel.DEBUG))
+                columns.add("log/plan", rr.TextLog, text=[f"step {record.step}: replanned ({plan.status}): "
+                                                          + " ".join(plan.actions[:8])],
+                            level=[rr.TextLogLevel.DEBUG])
             self.plan = plan
         if record.action is not None:
             result = record.result
             ok = result is None or result.success
             text = f"step {record.step}: {record.action}" + ("" if result is None else
                                                               " -> ok" if ok else f" -> failed: {result.reason}")
-            rec.log("log/actions", rr.TextLog(text, level=rr.TextLogLevel.INFO if ok else rr.TextLogLevel.WARN))
+            columns.add("log/actions", rr.TextLog, text=[text],
+                        level=[rr.TextLogLevel.INFO if ok else rr.TextLogLevel.WARN])
 
-    def atoms(self, which: str, belief: Belief, truth: tuple[dict[str, str], frozenset[Atom]] | None) -> None:
+    def atoms(self, which: str, belief: Belief, truth: GroundTruth | None) -> None:
         """The belief's probability of each goal-relevant atom and, on the same plot in the same colour, whether it
         holds in the ground truth (its objects matched to true ones; nothing while one has no true counterpart).
         Lines are steps: a value is logged when it changes (and every ``SERIES_REFRESH`` steps), which keeps a
-        live run fast."""
-        classes = {o.id: o.cls for o in belief.objects}
+        live run fast. ``truth`` only with the logged belief: the ground truth's lines are drawn once."""
         series = self.series[which]
-        for atom in sorted({a for a, _ in belief.probabilities} | set(belief.state)):
-            if len(series) < MAX_GOAL_SERIES and atom not in series and goal_relevant(atom, classes, self.relevant):
-                series.append(atom)
+        if len(series) < MAX_GOAL_SERIES:
+            goal_ids = goal_objects(belief, self.relevant)
+            new = {a for a, _ in belief.probabilities if not goal_ids.isdisjoint(a.args)}
+            new.update(a for a in belief.state if not goal_ids.isdisjoint(a.args))
+            new.difference_update(series)
+            series += sorted(new, key=Atom.order)[:MAX_GOAL_SERIES - len(series)]
         p = belief.probability()
+        matching: dict[str, str] | None = None
         for index, atom in enumerate(series):
             colour = SERIES_COLOURS[index % len(SERIES_COLOURS)]
             present = self.present[which]
@@ -584,11 +683,12 @@ class EpisodeLogger:
                 self._series(which, atom, p.get(atom, 1.0 if atom in belief.state else 0.0), colour,
                              " (re-analysed)" if which == REPLAYED else "", 2.0 if which == LOGGED else 1.5)
                 present.add(atom)
-            if which != LOGGED or truth is None or atom.predicate not in EVALUATED_PREDICATES:
+            if truth is None or not truth.objects or atom.predicate not in EVALUATED_PREDICATES:
                 continue  # the ground truth has no discovered / inspected: those are the agent's own
-            matching, true_atoms = truth
+            if matching is None:
+                matching = match_objects(belief.objects, truth.objects)
             if all(arg in matching for arg in atom.args):
-                held = Atom(atom.predicate, tuple(matching[a] for a in atom.args)) in true_atoms
+                held = Atom(atom.predicate, tuple(matching[a] for a in atom.args)) in truth.atoms
                 self._series(TRUTH, atom, 1.0 if held else 0.0, colour, " (truth)", 0.75)
 
     def _series(self, which: str, atom: Atom, value: float, colour: tuple[int, int, int], suffix: str,
@@ -602,8 +702,15 @@ class EpisodeLogger:
             self.series_style.add(key)
         last = self.series_values.get(key)
         if last is None or last[0] != value or self.last_step - last[1] >= SERIES_REFRESH:
-            rec.log(atom_entity(which, atom), rr.Scalars(value))
+            self.columns.add(self._series_path(which, atom), rr.Scalars, scalars=[value])
             self.series_values[key] = (value, self.last_step)
+
+    def _series_path(self, which: str, atom: Atom) -> str:
+        key = (which, atom)
+        path = self.series_paths.get(key)
+        if path is None:
+            path = self.series_paths[key] = self.rr.new_entity_path(atom_entity(which, atom))
+        return path
 
     def state(self, record: StepRecord) -> None:
         self._state("mode", mode_of(record))
@@ -613,17 +720,21 @@ class EpisodeLogger:
 
     def _state(self, lane: str, value: str | None) -> None:
         if self.states.get(lane, "\0") != value:
-            change = self.rr.StateChange.cleared() if value is None else self.rr.StateChange(state=value)
-            self.rec.log(f"state/{lane}", change)
+            if value is None:
+                self.rec.log(f"state/{lane}", self.rr.StateChange.cleared())
+            else:
+                self.columns.add(f"state/{lane}", self.rr.StateChange, state=[value])
             self.states[lane] = value
 
     # ------------------------------------------------------------------ end and extras
     def end(self, result: EpisodeResult | None) -> None:
         rr, rec = self.rr, self.rec
         rec.set_time("step", sequence=self.last_step)
+        self.columns.step = self.last_step
         for (which, atom), (value, step) in self.series_values.items():
             if step != self.last_step:  # the lines reach the last step
-                rec.log(atom_entity(which, atom), rr.Scalars(value))
+                self.columns.add(self._series_path(which, atom), rr.Scalars, scalars=[value])
+        self.columns.flush()
         if result is not None:
             self.rec.log("episode", self.rr.TextDocument(episode_markdown(self.info, result, self.notes),
                                                          media_type=self.rr.MediaType.MARKDOWN), static=True)
@@ -645,6 +756,30 @@ class EpisodeLogger:
         rr = self.rr
         self.rec.log("world/reconstruction", rr.Mesh3D(vertex_positions=mesh.vertices, triangle_indices=mesh.triangles,
                                                        vertex_colors=mesh.colours), static=True)
+
+
+def _image_format(rr: Any, image: np.ndarray[Any, Any]) -> Any:
+    """The format ``rr.DepthImage(image)`` / ``rr.SegmentationImage(image)`` give a single-channel image."""
+    height, width = image.shape
+    return rr.components.ImageFormat(width=width, height=height,
+                                     channel_datatype=rr.ChannelDatatype.from_np_dtype(image.dtype))
+
+
+def _xyxy_boxes(boxes: Sequence[Sequence[float]]) -> tuple[np.ndarray[Any, Any], np.ndarray[Any, Any]]:
+    """Centres and half sizes of (x0, y0, x1, y1) boxes, computed as ``rr.Boxes2D(array_format=XYXY)`` does (no
+    boxes when every number is 0)."""
+    array = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+    if not np.any(array):
+        array = np.zeros((0, 4))
+    centers = (array[:, 0:2] + array[:, 2:4]) / 2
+    return centers, array[:, 2:4] - centers
+
+
+def _min_size_boxes(mins: Sequence[Sequence[float]], sizes: Sequence[Sequence[float]]
+                    ) -> tuple[np.ndarray[Any, Any], np.ndarray[Any, Any]]:
+    """Centres and half sizes of boxes given by corner and size, in float32 as ``rr.Boxes3D(mins=, sizes=)``."""
+    half = np.asarray(sizes, dtype=np.float32).reshape(-1, 3) / 2.0
+    return np.asarray(mins, dtype=np.float32).reshape(-1, 3) + half, half
 
 
 def camera_labels(detections: Sequence[Detection], relevant: set[str], frame_pixels: float) -> list[str]:
@@ -718,7 +853,7 @@ class RerunObserver:
     """
 
     def __init__(self, streams: rr.RecordingStream | StreamSource, *, guard: bool = False, compare: bool = False,
-                 notes: Sequence[str] = (), blueprint: bool = True) -> None:
+                 notes: Sequence[str] = (), blueprint: bool = True, flush_every: int = 1) -> None:
         rerun = require_rerun()
         self._fixed: rr.RecordingStream | None = None
         self._source: StreamSource | None = None
@@ -730,6 +865,7 @@ class RerunObserver:
         self.compare = compare
         self.notes = list(notes)
         self.blueprint = blueprint
+        self.flush_every = flush_every
         self.logger: EpisodeLogger | None = None
         self.steps = 0
         self.failures: list[str] = []
@@ -741,7 +877,8 @@ class RerunObserver:
                                                             f"episode {info.spec.episode}: opening the Rerun stream")
         if rec is None or rec is False:
             return
-        logger = EpisodeLogger(rec, info, compare=self.compare, notes=self.notes, blueprint=self.blueprint)
+        logger = EpisodeLogger(rec, info, compare=self.compare, notes=self.notes, blueprint=self.blueprint,
+                               flush_every=self.flush_every)
         if self._call(logger.start, f"episode {info.spec.episode}: Rerun") is not False:
             self.logger = logger
 
@@ -813,7 +950,7 @@ def to_rerun(reader: EpisodeReader, rec: rr.RecordingStream, compare_reader: Epi
                      f"predictor `{c.get('predictor')}`")
     if reconstruction is not None:
         notes.append(reconstruction.describe())
-    observer = RerunObserver(rec, compare=compare_reader is not None, notes=notes)
+    observer = RerunObserver(rec, compare=compare_reader is not None, notes=notes, flush_every=EXPORT_FLUSH_STEPS)
     observer.on_episode_start(reader.info)
     logger = observer.logger
     for record, other in _lockstep(reader, compare_reader):
