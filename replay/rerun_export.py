@@ -374,13 +374,16 @@ class _Rows:
 
 
 class ColumnLog:
-    """What ``EpisodeLogger`` logs at every step, kept as columns and sent with ``send_columns``: one call per
-    entity, archetype and component for many steps. One ``rec.log`` a step and entity cost the SDK more than
-    everything else an export does (building the archetype, converting it to Arrow, handing it to the batcher).
+    """What ``EpisodeLogger`` logs at every step, held as columns and sent with ``send_columns``: one call per
+    entity and archetype for many steps. One ``rec.log`` a step and entity (building the archetype through its
+    constructor, converting it to Arrow, handing a row to the batcher) cost more than everything else an export
+    does.
 
-    ``add(entity, archetype, **fields)`` takes one row at the current step: each field a batch (a sequence or an
-    array, a scalar component in a list of one), converted by ``archetype.columns`` as ``archetype(...)`` would;
-    every row of an entity and archetype has the same fields. ``flush`` sends them at the steps they were added."""
+    ``at(step, time)`` sets the stream's time, where the next rows go; ``add(entity, archetype, **fields)`` takes
+    one row there: each field a batch (a sequence or an array, a single value in a list of one), converted
+    by ``archetype.from_fields`` as ``archetype(...)`` would convert it; every row of an entity and archetype has the
+    same fields. ``flush`` sends the rows at the steps they were added; rows of the current step alone (the live
+    viewer's flush after every step) go as one ``rec.log`` each, which costs less than a ``send_columns``."""
 
     def __init__(self, rr: Any, rec: rr.RecordingStream) -> None:
         self.rr = rr
@@ -391,6 +394,8 @@ class ColumnLog:
         self.steps = 0  # steps since the last flush
 
     def at(self, step: int, time: float) -> None:
+        self.rec.set_time("step", sequence=step)
+        self.rec.set_time("sim_time", duration=time)
         self.step, self.time = step, time
         self.steps += 1
 
@@ -406,12 +411,21 @@ class ColumnLog:
             rows.fields[name].add(value)
 
     def flush(self) -> None:
-        rr = self.rr
+        rr, rec = self.rr, self.rec
         for (entity, archetype), rows in self.pending.items():
-            columns = [column for name, field in rows.fields.items()
-                       for column in archetype.columns(**{name: field.batch()}).partition(field.lengths)]
-            self.rec.send_columns(entity, indexes=[rr.TimeColumn("step", sequence=rows.steps),
-                                                   rr.TimeColumn("sim_time", duration=rows.times)], columns=columns)
+            # from_fields converts each field once, as the archetype's constructor would (archetype.columns would
+            # convert it again for a default partition); each component batch is then cut into its rows
+            converted = archetype.from_fields(**{name: field.batch() for name, field in rows.fields.items()})
+            if rows.steps == [self.step] and rows.times == [self.time]:
+                rec.log(entity, converted)  # the stream's time is this row's
+                continue
+            columns = []
+            for batch in converted.as_component_batches():
+                descriptor = batch.component_descriptor()  # "Points3D:positions": the field after the colon
+                lengths = rows.fields[descriptor.component.rsplit(":", 1)[-1]].lengths
+                columns.append(rr.ComponentColumn(descriptor, batch, lengths=lengths))
+            rec.send_columns(entity, indexes=[rr.TimeColumn("step", sequence=rows.steps),
+                                              rr.TimeColumn("sim_time", duration=rows.times)], columns=columns)
         self.pending.clear()
         self.steps = 0
 
@@ -498,8 +512,6 @@ class EpisodeLogger:
     # ------------------------------------------------------------------ per step
     def step(self, record: StepRecord, other: StepRecord | None = None) -> None:
         rec = self.rec
-        rec.set_time("step", sequence=record.step)
-        rec.set_time("sim_time", duration=record.time)
         self.columns.at(record.step, record.time)
         self.last_step = record.step
         truth = record.observation.ground_truth
@@ -728,9 +740,8 @@ class EpisodeLogger:
 
     # ------------------------------------------------------------------ end and extras
     def end(self, result: EpisodeResult | None) -> None:
-        rr, rec = self.rr, self.rec
-        rec.set_time("step", sequence=self.last_step)
-        self.columns.step = self.last_step
+        rr = self.rr
+        self.columns.at(self.last_step, self.columns.time)
         for (which, atom), (value, step) in self.series_values.items():
             if step != self.last_step:  # the lines reach the last step
                 self.columns.add(self._series_path(which, atom), rr.Scalars, scalars=[value])

@@ -109,8 +109,8 @@ def _by_columns(rec: rr.RecordingStream) -> None:
             columns.add("path", rr.LineStrips3D, strips=[points], radii=[0.02])
         else:
             columns.add("path", rr.Clear, is_recursive=[False])
-        if step == 1:
-            columns.flush()  # rows on both sides of a flush
+        if step <= 1:
+            columns.flush()  # rows on both sides of a flush, and a flush of empty rows only
     columns.flush()
 
 
