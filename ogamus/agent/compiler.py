@@ -17,6 +17,8 @@ from ogamus.mapping import NavigationGoal, OccupancyMap, reachable_mask
 from ogamus.planning import PlanStep
 
 DEFAULTS = ExecutiveConfig()
+# standing points round an object, metres from its centre: within close_to's 1.5 m of it
+VIEWPOINT_DISTANCES = (0.75, 1.0, 1.25)
 
 
 class ActionCompiler:
@@ -47,8 +49,9 @@ class ActionCompiler:
         radius = approach_radius(target, camera_height, self.approach_distance, exploring, self.config,
                                  small=target.id not in self.ledger.failed_from)
         goal = NavigationGoal(target.position[0], target.position[1], radius, face=target.position)
-        # after a failure, try from another side: what hid the object or kept it out of reach may not be there
-        viewpoint = self.other_viewpoint(target, standing_at) if target.id in self.ledger.failed_from else None
+        # after a failure or an arrival without the object in view, try from another side: what hid the object
+        # or kept it out of reach may not be there
+        viewpoint = self.other_viewpoint(target, standing_at) if target.id in self.ledger.avoid_from else None
         if viewpoint is not None:
             goal = NavigationGoal(viewpoint[0], viewpoint[1], self.config.viewpoint_radius, face=target.position)
         primitive = primitive_of(step.name)
@@ -71,27 +74,32 @@ class ActionCompiler:
 
     def other_viewpoint(self, target: ObjectBelief, standing_at: Point) -> Point | None:
         """A free, mapped standing point near ``target`` that the agent can reach on the map, seen from a
-        bearing at least 60 degrees away from the one we failed from; the nearest such point to the agent.
-        None when the map has none. (A point in a pocket between a sofa and two side tables, free but cut off
-        by the agent's inflation, was chosen again and again, and found no path each time.)"""
+        bearing at least 60 degrees away from the one of ``ledger.avoid_from``, the nearest such point to the
+        agent; failing that (a shelf against a wall has one open side), a point on the same side at least
+        0.25 m farther from the target, the farthest first: a bowl on a shelf's lowest board was hidden by the
+        board above from 0.5 m and in view from 1.25 m. None when the map has neither. (A point in a pocket
+        between a sofa and two side tables, free but cut off by the agent's inflation, was chosen again and
+        again, and found no path each time: hence reachable ones only.)"""
         tx, ty = target.position[0], target.position[1]
-        fx, fy = self.ledger.failed_from[target.id]
+        fx, fy = self.ledger.avoid_from[target.id]
         failed_bearing = math.atan2(fy - ty, fx - tx)
+        failed_distance = math.hypot(fx - tx, fy - ty)
         free = self.grid.free_mask() & self.grid.traversable(unknown_is_free=False)
         here = self.grid.world_to_cell(*standing_at)
         if self.grid.contains(here):
             free &= reachable_mask(self.grid.traversable(free_around=standing_at), here)
-        best: tuple[float, Point] | None = None
+        best: tuple[tuple[int, float], Point] | None = None
         for k in range(12):
             bearing = k * math.pi / 6.0
-            if abs((bearing - failed_bearing + math.pi) % (2.0 * math.pi) - math.pi) < math.radians(60.0):
-                continue
-            for distance in (0.75, 1.0, 1.25):
+            other_side = abs((bearing - failed_bearing + math.pi) % (2.0 * math.pi) - math.pi) >= math.radians(60.0)
+            for distance in VIEWPOINT_DISTANCES:
+                if not other_side and distance < failed_distance + 0.25:
+                    continue
                 point = (tx + distance * math.cos(bearing), ty + distance * math.sin(bearing))
                 cell = self.grid.world_to_cell(*point)
                 if not self.grid.contains(cell) or not free[cell]:
                     continue
-                cost = math.dist(point, standing_at)
+                cost = (0, math.dist(point, standing_at)) if other_side else (1, -distance)
                 if best is None or cost < best[0]:
                     best = (cost, point)
         return best[1] if best is not None else None

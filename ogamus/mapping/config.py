@@ -26,6 +26,11 @@ class MapConfig:
 
     resolution: float = 0.1  # metres per cell
     agent_radius: float = 0.2  # obstacles are inflated by this much for planning
+    # when no path exists at agent_radius, the navigator plans once more with obstacles inflated by this much:
+    # on 0.1 m cells the full inflation closes gaps up to 0.2 m wider than the agent (a mug on a shelf behind
+    # a 0.55 m gap between a bed and a dresser had "no path" for the rest of the episode); a collision on
+    # the squeezed path marks the map there. Equal to agent_radius: never squeeze
+    squeeze_radius: float = 0.15
     floor_height: float = 0.1
     obstacle_height: float = 1.7
     max_range: float = 5.0  # horizontal range beyond which depth is not trusted for hits
@@ -56,6 +61,10 @@ class MapConfig:
         radius = finite("agent_radius")
         if not 0.0 <= radius <= 1.0:
             problems.append(f"agent_radius must be in [0, 1] m, got {self.agent_radius!r}")
+        squeeze = finite("squeeze_radius")
+        if not 0.0 <= squeeze <= radius:
+            problems.append(f"squeeze_radius must be in [0, agent_radius = {self.agent_radius!r}] m, "
+                            f"got {self.squeeze_radius!r}")
         floor, top = finite("floor_height"), finite("obstacle_height")
         if not 0.0 < floor < top:
             problems.append(
@@ -98,6 +107,11 @@ class MapConfig:
     def inflation_cells(self) -> float:
         """Agent radius in cells: obstacle cells closer than this (centre to centre) block planning."""
         return self.agent_radius / self.resolution
+
+    @property
+    def squeeze_cells(self) -> float:
+        """``squeeze_radius`` in cells: the inflation of the navigator's second try."""
+        return self.squeeze_radius / self.resolution
 
     def to_dict(self) -> dict[str, Any]:
         return config_to_dict(self)

@@ -2,9 +2,10 @@
 
 The agent moves in ``MoveAhead`` steps of 0.25 m along one of 12 headings (``RotateLeft`` = +30°).
 Each call replans with A* on the inflated grid (cached while the map and the agent's cell stay the
-same), picks a lookahead waypoint on the path that is in straight line of sight, and chooses the
-heading with the fewest estimated steps to it: rotations now, the step, the distance left and the
-rotations still needed after the step (each rotation costing ``turn_cost`` steps). Collisions are fed
+same; with no path there, once more with the smaller ``MapConfig.squeeze_radius``), picks a lookahead
+waypoint on the path that is in straight line of sight, and chooses the heading with the fewest estimated
+steps to it: rotations now, the step, the distance left and the rotations still needed after the step (each
+rotation costing ``turn_cost`` steps). Collisions are fed
 back through ``Navigator.on_move_failed`` (marks the map), after which the next call plans around.
 """
 
@@ -194,6 +195,11 @@ class Navigator:
             grid_map, here, goal, unknown_is_free=cfg.unknown_is_free, tolerance=cfg.goal_tolerance,
             approach_margin=cfg.approach_margin, max_expansions=cfg.max_expansions,
         )
+        if cells is None and grid_map.config.squeeze_radius < grid_map.config.agent_radius:
+            cells = plan_path(  # the map's cells may have closed a gap the agent fits through
+                grid_map, here, goal, unknown_is_free=cfg.unknown_is_free, tolerance=cfg.goal_tolerance,
+                approach_margin=cfg.approach_margin, max_expansions=cfg.max_expansions, squeeze=True,
+            )
         self._cache = (key, cells)
         return cells
 
@@ -280,16 +286,18 @@ def plan_path(
     tolerance: float = 0.15,
     approach_margin: float = 0.15,
     max_expansions: int | None = None,
+    squeeze: bool = False,
 ) -> list[Cell] | None:
     """A* from the cell of ``start`` to the goal region; None when no path exists.
 
     Aims ``approach_margin`` inside the region first (so 0.25 m steps end inside it), then, if that
-    fails, anywhere in it. Raises ``MappingError`` when ``start`` lies off the grid.
+    fails, anywhere in it. ``squeeze``: obstacles inflated by ``MapConfig.squeeze_radius`` instead of the
+    agent radius. Raises ``MappingError`` when ``start`` lies off the grid.
     """
     start_cell = grid_map.world_to_cell(*start)
     if not grid_map.contains(start_cell):
         raise MappingError(f"agent position {start} lies off the map grid (shape {grid_map.shape})")
-    trav = grid_map.traversable(unknown_is_free, free_around=start)
+    trav = grid_map.traversable(unknown_is_free, free_around=start, squeeze=squeeze)
     inner = goal_region(grid_map, goal, trav, tolerance=tolerance, margin=approach_margin)
     path = astar(trav, start_cell, inner, max_expansions=max_expansions) if inner.any() else None
     if path is None and approach_margin > 0.0:

@@ -69,6 +69,7 @@ class OccupancyMap:
         self._state = np.full((rows, cols), UNKNOWN, np.int8)
         self._version = 0
         self._inflated: tuple[int, BoolGrid] | None = None
+        self._squeezed: tuple[int, BoolGrid] | None = None
         self._ray_tables: dict[tuple[Intrinsics, int], _RayTable] = {}
 
     @classmethod
@@ -172,21 +173,28 @@ class OccupancyMap:
         near_unknown[:, :-1] |= unknown[:, 1:]
         return self.free_mask() & near_unknown
 
-    def inflated_mask(self) -> BoolGrid:
-        """Occupied cells grown by the agent radius: where the agent's centre must never go."""
+    def inflated_mask(self, squeeze: bool = False) -> BoolGrid:
+        """Occupied cells grown by the agent radius (``squeeze``: by ``MapConfig.squeeze_radius``): where the
+        agent's centre must never go."""
+        if squeeze:
+            if self._squeezed is None or self._squeezed[0] != self._version:
+                self._squeezed = (self._version, _dilate(self._state == OCCUPIED, self.config.squeeze_cells))
+            return self._squeezed[1].copy()
         if self._inflated is None or self._inflated[0] != self._version:
             self._inflated = (self._version, _dilate(self._state == OCCUPIED, self.config.inflation_cells))
         return self._inflated[1].copy()
 
-    def traversable(self, unknown_is_free: bool = True, free_around: tuple[float, float] | None = None) -> BoolGrid:
+    def traversable(self, unknown_is_free: bool = True, free_around: tuple[float, float] | None = None,
+                    squeeze: bool = False) -> BoolGrid:
         """Where the agent's centre may be planned to go.
 
-        Never inside inflated obstacles. Unknown cells count as traversable when ``unknown_is_free``
-        (optimistic planning, needed to explore); otherwise only known-free cells do. ``free_around``
-        is the agent's position: when it stands in an obstacle's inflation, the nearby cells that lead
-        away from the obstacle become traversable, so it can get out (see ``_escape_cells``).
+        Never inside inflated obstacles (``squeeze``: inflated by ``MapConfig.squeeze_radius`` only). Unknown
+        cells count as traversable when ``unknown_is_free`` (optimistic planning, needed to explore); otherwise
+        only known-free cells do. ``free_around`` is the agent's position: when it stands in an obstacle's
+        inflation, the nearby cells that lead away from the obstacle become traversable, so it can get out
+        (see ``_escape_cells``).
         """
-        trav = ~self.inflated_mask()
+        trav = ~self.inflated_mask(squeeze)
         if not unknown_is_free:
             trav &= self._state == FREE
         if self.config.trust_travelled:

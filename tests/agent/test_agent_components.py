@@ -309,10 +309,39 @@ def test_another_viewpoint_is_one_the_agent_can_reach_on_the_map() -> None:
     grid = OccupancyMap.from_snapshot(GridSnapshot(0.0, 0.0, 0.1, cells))
     ledger = FailureLedger(ExecutiveConfig())
     target = ObjectBelief("mug_0", "mug", (3.0, 3.0, 0.8), (0.1, 0.1, 0.1), 5, 1.0, 0, 5)
-    ledger.blame("mug_0", (2.0, 3.0))
+    ledger.blame("mug_0", (1.75, 3.0))  # from the corridor's farthest standing point: none farther on that side
     compiler = ActionCompiler(ExecutiveConfig(), 1.0, grid, ledger)
     assert compiler.other_viewpoint(target, (1.25, 3.0)) is None
     cells[28:33, 20:37] = 0  # a passage into the pocket: now it is a viewpoint
     grid = OccupancyMap.from_snapshot(GridSnapshot(0.0, 0.0, 0.1, cells))
     point = ActionCompiler(ExecutiveConfig(), 1.0, grid, ledger).other_viewpoint(target, (1.25, 3.0))
     assert point is not None and point[0] > 3.0
+
+
+def test_with_one_open_side_the_other_viewpoint_is_farther_on_that_side() -> None:
+    """A bowl on a shelf's lowest board against a wall: the board above hid it from 0.5 m, and the only other
+    views are from farther in front (from 1.25 m it was in view)."""
+    import math
+
+    import numpy as np
+
+    from ogamus.agent.compiler import VIEWPOINT_DISTANCES, ActionCompiler
+    from ogamus.core.types import GridSnapshot
+    from ogamus.mapping import OccupancyMap
+
+    cells = np.full((60, 60), 100, np.int8)  # 0.1 m cells, origin (0, 0): row = y, col = x
+    cells[10:28, 27:34] = 0  # a passage in front of (south of) the shelf, which stands at a wall at y = 2.8
+    grid = OccupancyMap.from_snapshot(GridSnapshot(0.0, 0.0, 0.1, cells))
+    ledger = FailureLedger(ExecutiveConfig())
+    bowl = ObjectBelief("bowl_0", "bowl", (3.0, 3.0, 0.15), (0.15, 0.15, 0.07), 3, 1.0, 0, 3)
+    assert ledger.arrived("bowl_0", Belief(objects=(bowl,), step=5), (3.0, 2.5)) is False  # not in view
+    assert "bowl_0" not in ledger.avoid_from  # once may be a missed detection: look again from there
+    ledger.arrived("bowl_0", Belief(objects=(bowl,), step=7), (3.05, 2.5))  # the same view again
+    assert ledger.avoid_from["bowl_0"] == (3.05, 2.5) and ledger.failures["bowl_0"] == 0
+    point = ActionCompiler(ExecutiveConfig(), 1.0, grid, ledger).other_viewpoint(bowl, (3.05, 2.5))
+    assert point is not None and math.isclose(math.dist(point, bowl.position[:2]), max(VIEWPOINT_DISTANCES))
+    assert abs(point[0] - 3.0) < 1e-9 and point[1] < 2.5  # straight in front, the farthest first
+    in_view = frozenset({Atom("viewing", ("bowl_0",)), Atom("close_to", ("bowl_0",))})
+    seen = Belief(objects=(bowl,), step=9, state=in_view)
+    ledger.arrived("bowl_0", seen, point)
+    assert "bowl_0" not in ledger.avoid_from  # seen from there: the next approach is the usual one

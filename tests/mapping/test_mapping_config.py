@@ -24,6 +24,7 @@ def test_resolution_inside_the_range_is_accepted(resolution: float) -> None:
     [
         ("floor_height", 2.0, "floor_height"),
         ("agent_radius", -0.1, "agent_radius"),
+        ("squeeze_radius", 0.3, "squeeze_radius must be in"),  # never more than the agent radius
         ("pixel_stride", 0, "pixel_stride"),
         ("max_range", 0.0, "max_range"),
         ("miss_log_odds", -1.0, "one free ray must not erase one hit"),

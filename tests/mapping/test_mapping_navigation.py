@@ -228,3 +228,24 @@ def test_a_move_that_failed_is_not_tried_again_from_the_same_pose(seed: int) -> 
         assert decision.action is None, f"still moving after 150 steps towards {goal}"
     assert failed, "no hidden obstacle was hit: the test exercises nothing"
     assert len(set(failed)) == len(failed), sorted(failed)
+
+
+def test_a_gap_the_inflation_closes_is_squeezed_through() -> None:
+    """A 0.4 m door for an agent 0.36 m wide: on 0.1 m cells the full 0.2 m inflation closes it, and the
+    navigator plans once more with ``MapConfig.squeeze_radius``."""
+    from ogamus.core import GridSnapshot
+    from ogamus.mapping import MapConfig, plan_path
+
+    cells, origin = grid_world(101, RES)
+    fill(cells, origin, RES, (1.5, -5.0, 1.5, 5.0), OCCUPIED)
+    fill(cells, origin, RES, (1.5, 1.56, 1.5, 1.94), 0)  # four free cells: y in [1.55, 1.95]
+    goal = NavigationGoal(3.0, 1.75, 0.3)
+    grid = map_of(cells, origin)
+    assert plan_path(grid, (0.0, 1.75), goal) is None
+    assert plan_path(grid, (0.0, 1.75), goal, squeeze=True) is not None
+    agent = KinematicAgent(cells, origin, pose=Pose(0.0, 1.75, 1.5, 0.0, 30.0))
+    status, _ = drive(grid, agent, goal)
+    assert status is NavStatus.REACHED and agent.pose.x > 2.5
+    never = OccupancyMap.from_snapshot(GridSnapshot(origin, origin, RES, cells.copy()),
+                                       MapConfig(resolution=RES, squeeze_radius=0.2))
+    assert Navigator().decide(never, Pose(0.0, 1.75, 1.5, 0.0, 30.0), goal).status is NavStatus.UNREACHABLE
