@@ -6,13 +6,12 @@ The full measurement (500 steps; peak RSS of run, replay and view) is ``ogamus b
 from __future__ import annotations
 
 import mmap
+import subprocess
+import sys
 
 import pytest
 
-from ogamus.agent.agent import Agent, AgentConfig
-from ogamus.eval.memory import RssSampler, long_episode, rss_bytes
-from ogamus.eval.runner import run_episode
-from ogamus.sim import HouseholdEnv, SimConfig
+from ogamus.eval.memory import RssSampler, rss_bytes
 
 pytestmark = pytest.mark.slow  # a long episode, measured
 
@@ -20,15 +19,30 @@ pytestmark = pytest.mark.slow  # a long episode, measured
 MAX_GROWTH_PER_STEP = 64 * 1024
 
 
+# measured in a process of its own: in a pytest worker, what the worker's earlier tests left behind (heap
+# arenas, caches) once moved the slope of a healthy episode to 141 KiB a step, and the next run to 10
+MEASURE = """
+from ogamus.agent.agent import Agent, AgentConfig
+from ogamus.eval.memory import RssSampler, long_episode
+from ogamus.eval.runner import run_episode
+from ogamus.sim import HouseholdEnv, SimConfig
+
+sampler = RssSampler()
+with HouseholdEnv(SimConfig()) as env:
+    # a first, short episode pays what a process pays once (lazy imports, the planner's first call, caches
+    # filling): that alone measured up to 100 KiB a step; a leak is what stays
+    run_episode(Agent(AgentConfig()), env, long_episode(30), [])
+    result = run_episode(Agent(AgentConfig()), env, long_episode(100), [sampler])
+print(result.steps, len(sampler.samples), sampler.slope())
+"""
+
+
 def test_rss_per_step_stays_flat_over_a_100_step_episode() -> None:
-    sampler = RssSampler()
-    with HouseholdEnv(SimConfig()) as env:
-        # a first, short episode pays what a process pays once (lazy imports, the planner's first call, caches
-        # filling): in a fresh test worker that alone measured up to 100 KiB a step; a leak is what stays
-        run_episode(Agent(AgentConfig()), env, long_episode(30), [])
-        result = run_episode(Agent(AgentConfig()), env, long_episode(100), [sampler])
-    assert result.steps == 100 and len(sampler.samples) == 100
-    assert sampler.slope() < MAX_GROWTH_PER_STEP, f"{sampler.slope() / 1024:.1f} KiB per step"
+    done = subprocess.run([sys.executable, "-c", MEASURE], capture_output=True, text=True, timeout=600, check=False)
+    assert done.returncode == 0, done.stderr[-2000:]
+    steps, samples, slope = done.stdout.split()[-3:]
+    assert int(steps) == 100 and int(samples) == 100
+    assert float(slope) < MAX_GROWTH_PER_STEP, f"{float(slope) / 1024:.1f} KiB per step"
 
 
 def test_the_sampler_sees_growth() -> None:
