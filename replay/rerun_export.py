@@ -207,7 +207,7 @@ def _fmt(v: Iterable[float]) -> str:
 def goal_objects(belief: Belief, relevant: set[str]) -> set[str]:
     """The ids of the belief's objects of a goal class: an atom over one of them is goal-relevant
     (``goal_relevant``), tested as a set intersection."""
-    return {oid for oid, cls in {o.id: o.cls for o in belief.objects}.items() if cls in relevant}
+    return {o.id for o in belief.objects if o.cls in relevant}
 
 
 def belief_markdown(belief: Belief, title: str, relevant: set[str]) -> str:

@@ -68,8 +68,7 @@ class OccupancyMap:
         self._last_position: tuple[float, float] | None = None
         self._state = np.full((rows, cols), UNKNOWN, np.int8)
         self._version = 0
-        self._inflated: tuple[int, BoolGrid] | None = None
-        self._squeezed: tuple[int, BoolGrid] | None = None
+        self._inflated: dict[float, tuple[int, BoolGrid]] = {}  # radius in cells -> (map version, mask)
         self._ray_tables: dict[tuple[Intrinsics, int], _RayTable] = {}
 
     @classmethod
@@ -176,13 +175,11 @@ class OccupancyMap:
     def inflated_mask(self, squeeze: bool = False) -> BoolGrid:
         """Occupied cells grown by the agent radius (``squeeze``: by ``MapConfig.squeeze_radius``): where the
         agent's centre must never go."""
-        if squeeze:
-            if self._squeezed is None or self._squeezed[0] != self._version:
-                self._squeezed = (self._version, _dilate(self._state == OCCUPIED, self.config.squeeze_cells))
-            return self._squeezed[1].copy()
-        if self._inflated is None or self._inflated[0] != self._version:
-            self._inflated = (self._version, _dilate(self._state == OCCUPIED, self.config.inflation_cells))
-        return self._inflated[1].copy()
+        radius = self.config.squeeze_cells if squeeze else self.config.inflation_cells
+        cached = self._inflated.get(radius)
+        if cached is None or cached[0] != self._version:
+            cached = self._inflated[radius] = (self._version, _dilate(self._state == OCCUPIED, radius))
+        return cached[1].copy()
 
     def traversable(self, unknown_is_free: bool = True, free_around: tuple[float, float] | None = None,
                     squeeze: bool = False) -> BoolGrid:
