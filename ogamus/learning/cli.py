@@ -71,6 +71,10 @@ def add_train_parser(sub: Any) -> None:
     parser.add_argument("--operating-precision", type=float, default=None,
                         help="detector, classifier: default score threshold = highest recall at this validation "
                              "precision (default: best F1)")
+    parser.add_argument("--repeat-threshold", type=float, default=None,
+                        help="detector: repeat-factor sampling; a frame holding a class that fewer than this share "
+                             "of the training frames hold is drawn sqrt(threshold / share) times an epoch "
+                             "(LVIS; default off)")
     parser.add_argument("--init", type=Path, default=None,
                         help="fine-tune: start from the weights of this checkpoint (same kind; its width wins)")
     parser.add_argument("--no-augment", dest="augment", action="store_false",
@@ -144,7 +148,7 @@ def train_command(args: argparse.Namespace) -> int:
                          width=args.width, threads=args.threads, progress=progress_wanted(args.json),
                          augment=args.augment, save_every_best=args.save_every_best,
                          init=None if args.init is None else str(args.init),
-                         operating_precision=args.operating_precision)
+                         operating_precision=args.operating_precision, repeat_threshold=args.repeat_threshold)
     meta = train(args.kind, args.data, args.out, config)
     if args.json:
         print(json.dumps({k: v for k, v in meta.items() if k != "history"}, indent=1))

@@ -65,6 +65,9 @@ class TrainConfig:
     init: str | None = None  # start from this checkpoint's weights (same kind; its architecture wins over width)
     # detector, classifier: the default threshold is the one of best recall at this validation precision
     operating_precision: float | None = None
+    # detector: repeat-factor sampling (Gupta et al., LVIS, 2019): a frame holding a class seen in fewer than
+    # this share of the training frames is drawn sqrt(share threshold / class share) times an epoch
+    repeat_threshold: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("batch_size", "patience", "threads", "width"):
@@ -77,11 +80,14 @@ class TrainConfig:
             raise ConfigError(f"lr must be > 0, got {self.lr}")
         if self.operating_precision is not None and not 0.0 < self.operating_precision < 1.0:
             raise ConfigError(f"operating_precision must be in (0, 1), got {self.operating_precision}")
+        if self.repeat_threshold is not None and not 0.0 < self.repeat_threshold < 1.0:
+            raise ConfigError(f"repeat_threshold must be in (0, 1), got {self.repeat_threshold}")
 
     def to_dict(self) -> dict[str, Any]:
         return {"epochs": self.epochs, "seed": self.seed, "batch_size": self.batch_size, "lr": self.lr,
                 "weight_decay": self.weight_decay, "patience": self.patience, "width": self.width,
-                "augment": self.augment, "init": self.init, "operating_precision": self.operating_precision}
+                "augment": self.augment, "init": self.init, "operating_precision": self.operating_precision,
+                "repeat_threshold": self.repeat_threshold}
 
 
 Batch = tuple[torch.Tensor, ...]
@@ -381,6 +387,34 @@ def _detector_batch(a: dict[str, NDArray[Any]], frames: NDArray[np.int64], flips
     return (x, torch.from_numpy(np.stack(heats)), torch.from_numpy(np.stack(boxes)), torch.from_numpy(np.stack(masks)))
 
 
+def repeat_factors(frame: NDArray[np.integer[Any]], labels: NDArray[np.integer[Any]], frames: int,
+                   threshold: float) -> NDArray[np.float64]:
+    """Per frame, LVIS's repeat factor: the largest ``max(1, sqrt(threshold / f(c)))`` over the classes ``c``
+    of its boxes, ``f(c)`` the share of the frames that hold ``c`` (1 for a frame without boxes).
+
+    The small things are rare in the training frames (28 fork boxes in 61,050): drawn as often as the
+    rest, three epochs left their heatmap rows near the prior."""
+    pairs = np.unique(np.stack([np.asarray(frame, np.int64), np.asarray(labels, np.int64)], axis=1), axis=0)
+    if len(pairs) == 0:
+        return np.ones(frames)
+    share = np.bincount(pairs[:, 1]) / frames
+    factor = np.maximum(1.0, np.sqrt(threshold / np.maximum(share[pairs[:, 1]], 1e-12)))
+    out = np.ones(frames)
+    np.maximum.at(out, pairs[:, 0], factor)
+    return out
+
+
+def epoch_order(factors: NDArray[np.float64], generator: torch.Generator) -> NDArray[np.int64]:
+    """One epoch's frames in random order, frame ``i`` ``floor(r_i)`` times and once more with chance
+    ``r_i - floor(r_i)`` (all ones: a plain permutation)."""
+    n = len(factors)
+    whole = np.floor(factors)
+    extra = torch.rand(n, generator=generator, dtype=torch.float64).numpy() < factors - whole
+    frames: NDArray[np.int64] = np.repeat(np.arange(n, dtype=np.int64), (whole + extra).astype(np.int64))
+    shuffled: NDArray[np.int64] = frames[torch.randperm(len(frames), generator=generator).numpy()]
+    return shuffled
+
+
 def _zoom_windows(n: int, generator: torch.Generator, chance: float = 0.5,
                   smallest: float = 0.6) -> list[tuple[int, int, int] | None]:
     """For each of ``n`` frames, with probability ``chance``, a random square window of 60-100 % side."""
@@ -441,16 +475,21 @@ def train_detector(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]
     best_scores: dict[str, Any] | None = None
     history: list[dict[str, float]] = []
     started = time.perf_counter()
-    steps = math.ceil(n_train / config.batch_size)
+    factors = (repeat_factors(train["frame"], train["labels"], n_train, config.repeat_threshold)
+               if config.repeat_threshold is not None else None)
+    per_epoch = n_train if factors is None else round(float(factors.sum()))
+    steps = math.ceil(per_epoch / config.batch_size)
     total_steps, step = config.epochs * steps, 0
     with tqdm(total=total_steps, disable=not config.progress, desc="train detector", unit="batch") as bar:
         for epoch in range(config.epochs):
             model.train()
-            order = torch.randperm(n_train, generator=generator).numpy()
-            flips = (torch.rand(n_train, generator=generator) < 0.5).numpy()
-            windows = _zoom_windows(n_train, generator) if config.augment else None
+            order = (torch.randperm(n_train, generator=generator).numpy() if factors is None
+                     else epoch_order(factors, generator))
+            drawn = len(order)
+            flips = (torch.rand(drawn, generator=generator) < 0.5).numpy()
+            windows = _zoom_windows(drawn, generator) if config.augment else None
             total = 0.0
-            for i in range(0, n_train, config.batch_size):
+            for i in range(0, drawn, config.batch_size):
                 batch = _detector_batch(train, order[i:i + config.batch_size], flips[i:i + config.batch_size],
                                         windows[i:i + config.batch_size] if windows is not None else None)
                 if config.augment:
@@ -463,14 +502,14 @@ def train_detector(data: Path, out: Path, config: TrainConfig) -> dict[str, Any]
                 step += 1
                 total += loss.item() * len(batch[0])
                 bar.update(1)
-                bar.set_postfix(epoch=epoch, loss=f"{total / min(n_train, i + config.batch_size):.3f}")
+                bar.set_postfix(epoch=epoch, loss=f"{total / min(drawn, i + config.batch_size):.3f}")
             model.eval()
             with torch.no_grad():
                 val_loss = sum(float(_detector_loss(model, b)) * len(b[0]) for b in val_batches) / n_val
             scores = detector_scores(model, val)
-            history.append({"epoch": epoch, "train_loss": total / n_train, "val_loss": val_loss,
+            history.append({"epoch": epoch, "train_loss": total / drawn, "val_loss": val_loss,
                             "val_map50": scores["map50"], "seconds": round(time.perf_counter() - started, 1)})
-            bar.write(f"epoch {epoch}: train loss {total / n_train:.3f}, val loss {val_loss:.3f}, "
+            bar.write(f"epoch {epoch}: train loss {total / drawn:.3f}, val loss {val_loss:.3f}, "
                       f"val mAP@0.5 {scores['map50']:.3f}", file=sys.stderr)
             if scores["map50"] > best_map + 1e-6:
                 best_map, best_epoch, best_scores, stale = scores["map50"], epoch, scores, 0

@@ -97,3 +97,12 @@ def test_extract_with_a_detector_and_merge_from_the_command_line(recordings: dic
     assert len(card["sources"]) == 2 and card["detector"]["name"] == "gt"
     assert main(["dataset", "merge", str(tmp_path / "a"), "--out", str(tmp_path / "n")]) == 1
     assert "at least two" in capsys.readouterr().err
+
+
+def test_train_detector_with_repeat_factor_sampling(dataset: Path, tmp_path: Path,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "detector.pt"
+    assert main(["train", "detector", "--data", str(dataset), "--out", str(out), "--epochs", "1", "--width", "4",
+                 "--repeat-threshold", "0.5", "--json"]) == 0
+    meta = json.loads(capsys.readouterr().out)
+    assert meta["train_config"]["repeat_threshold"] == 0.5 and out.is_file()

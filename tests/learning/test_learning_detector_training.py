@@ -9,8 +9,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 
 from ogamus.core.classes import CLASSES, PICKUPABLE
+from ogamus.core.errors import ConfigError
 from ogamus.core.types import Detection
 from ogamus.learning.features import FLOOR_STANDING, RELATION_ITEMS
 from ogamus.learning.training import (
@@ -19,7 +21,9 @@ from ogamus.learning.training import (
     _zoom_boxes,
     best_f1_threshold,
     detector_targets,
+    epoch_order,
     operating_threshold,
+    repeat_factors,
 )
 from ogamus.perception.detectors import DETECTORS
 from ogamus.perception.metrics import RankedHits, average_precision, match_detections, match_flags
@@ -117,3 +121,31 @@ def test_ranked_hits_average_over_classes_with_ground_truth() -> None:
     # apple: one hit ranked first, AP 1.0; cup: never found, AP 0.0; mug has no ground truth and does not count
     assert ranked.mean_average_precision() == pytest.approx(0.5)
     assert RankedHits().mean_average_precision() == 0.0
+
+
+def test_repeat_factors_raise_the_frames_of_rare_classes_only() -> None:
+    # 100 frames: class 0 in every one, class 1 in frames 0-3 (twice in frame 0), frame 99 has no box
+    frame = np.array([*range(99), 0, 0, 1, 2, 3])
+    labels = np.array([0] * 99 + [1, 1, 1, 1, 1])
+    factors = repeat_factors(frame, labels, 100, threshold=0.16)
+    assert factors[:4] == pytest.approx([2.0] * 4)  # sqrt(0.16 / 0.04)
+    assert factors[4:] == pytest.approx([1.0] * 96)
+    assert repeat_factors(frame, labels, 100, threshold=0.01) == pytest.approx(np.ones(100))
+
+
+def test_epoch_order_draws_each_frame_its_factor_times_on_average() -> None:
+    factors = np.array([1.0, 3.0, 1.5, 1.0])
+    generator = torch.Generator().manual_seed(0)
+    counts = np.zeros(4)
+    for _ in range(400):
+        order = epoch_order(factors, generator)
+        counts += np.bincount(order, minlength=4)
+        assert set(order.tolist()) == {0, 1, 2, 3}  # every frame at least once, whole factors always
+    assert counts / 400 == pytest.approx(factors, abs=0.08)
+    plain = epoch_order(np.ones(5), torch.Generator().manual_seed(1))
+    assert sorted(plain.tolist()) == [0, 1, 2, 3, 4]
+
+
+def test_repeat_threshold_must_be_a_share() -> None:
+    with pytest.raises(ConfigError, match="repeat_threshold"):
+        TrainConfig(repeat_threshold=1.5)
