@@ -102,8 +102,9 @@ def pixel_rays(intrinsics: Intrinsics, us: NDArray[np.int_], vs: NDArray[np.int_
 
 def camera_to_map(points: NDArray[np.float64], pose: Pose) -> NDArray[np.float64]:
     """Camera-frame points (N x 3) into the pose's parent frame (the map frame for ``Observation.pose``)."""
-    transform = pose.camera_to_parent()
-    return points @ transform[:3, :3].T + transform[:3, 3]
+    out: NDArray[np.float64] = points @ pose.rotation().T
+    out += pose.position
+    return out
 
 
 def depth_points(depth: NDArray[np.float32], intrinsics: Intrinsics, pose: Pose,

@@ -114,20 +114,38 @@ def localize(
         return None
     # the box's pixels are back-projected once; the central part is a mask on them (same pixels, same order)
     patch = depth[y0:y1, x0:x1].astype(np.float64)
-    vs, us = np.nonzero(np.isfinite(patch) & (patch > 0.0) & (patch <= cfg.max_depth))
+    valid = np.isfinite(patch) & (patch > 0.0) & (patch <= cfg.max_depth)
     cx0, cy0, cx1, cy1 = central_box(clipped, cfg.central_fraction)
-    central = (us >= cx0 - x0) & (us < cx1 - x0) & (vs >= cy0 - y0) & (vs < cy1 - y0)
-    count = int(np.count_nonzero(central))
-    if count == 0:
+    inner = np.zeros_like(valid)
+    inner[cy0 - y0:cy1 - y0, cx0 - x0:cx1 - x0] = True
+    central = np.flatnonzero(inner[valid])
+    if central.size == 0:
         return None
-    box_depth = patch[vs, us]
-    box_points = camera_to_map(pixel_rays(intrinsics, us + x0, vs + y0) * box_depth[:, None], pose)
-    position = box_points[central].mean(axis=0)
-    reference = float(np.median(box_depth[central]))
-    object_points = box_points[_object_pixels(box_depth, box_points[:, 2], reference, cfg)]
+    box_depth = patch[valid]
+    # pixel_rays' values, computed once per column and row of the box, times depth (the ray's z is 1)
+    vs, us = np.nonzero(valid)
+    camera = np.empty((box_depth.size, 3))
+    np.multiply(((np.arange(x0, x1).astype(np.float64) + 0.5 - intrinsics.cx) / intrinsics.fx)[us], box_depth,
+                out=camera[:, 0])
+    np.multiply(((np.arange(y0, y1).astype(np.float64) + 0.5 - intrinsics.cy) / intrinsics.fy)[vs], box_depth,
+                out=camera[:, 1])
+    camera[:, 2] = box_depth
+    box_points = camera_to_map(camera, pose)
+    position = box_points.take(central, axis=0).mean(axis=0)
+    reference = _median(box_depth.take(central))
+    object_points = box_points.compress(_object_pixels(box_depth, box_points[:, 2], reference, cfg), axis=0)
     lo, hi = percentiles(object_points, cfg.extent_percentiles)
     lo, hi = np.minimum(lo, position), np.maximum(hi, position)
-    return Localization(_vec(position), (_vec(lo), _vec(hi)), count)
+    return Localization(_vec(position), (_vec(lo), _vec(hi)), int(central.size))
+
+
+def _median(values: NDArray[np.float64]) -> float:
+    """``np.median`` of a 1-D array without NaNs, bit for bit: the middle order statistic, or the mean of the two."""
+    half = values.size // 2
+    if values.size % 2:
+        return float(np.partition(values, half)[half])
+    part = np.partition(values, (half - 1, half))
+    return float((part[half - 1] + part[half]) / 2)
 
 
 def _object_pixels(
@@ -163,8 +181,8 @@ def _object_pixels(
 
 def percentiles(points: NDArray[np.float64], qs: tuple[float, float]) -> NDArray[np.float64]:
     """``np.percentile(points, qs, axis=0)`` (its default linear method) bit for bit, without the general
-    function's checks and copies, which cost more than the partition itself for a box's points: numpy's
-    virtual indexes, order statistics and interpolation, step by step."""
+    function's checks and copies: numpy's virtual indexes and interpolation, step by step, over the order
+    statistics it reads (``order_statistics``)."""
     n = points.shape[0]
     virtual = (n - 1) * np.true_divide(qs, 100)
     previous = np.floor(virtual)
@@ -175,14 +193,35 @@ def percentiles(points: NDArray[np.float64], qs: tuple[float, float]) -> NDArray
     below = virtual < 0
     previous[below] = 0
     following[below] = 0
-    first, second = previous.astype(np.intp), following.astype(np.intp)
-    arr = np.partition(points, np.unique(np.concatenate(([0, -1], first, second))), axis=0)
-    a, b = arr[first], arr[second]
+    first, second = previous.astype(np.intp) % n, following.astype(np.intp) % n
+    stats = order_statistics(points, {*first.tolist(), *second.tolist()})
+    a = np.stack([stats[k] for k in first.tolist()])
+    b = np.stack([stats[k] for k in second.tolist()])
     gamma = np.asarray(virtual - previous, dtype=virtual.dtype).reshape(-1, 1)
     diff = b - a
     out: NDArray[np.float64] = np.add(a, diff * gamma)
     np.subtract(b, diff * (1 - gamma), out=out, where=gamma >= 0.5, casting="unsafe", dtype=type(out.dtype))
     return out
+
+
+def order_statistics(points: NDArray[np.float64], ranks: set[int]) -> dict[int, NDArray[np.float64]]:
+    """Per column of ``points`` (N x 3), the ``k``-th smallest value for each ``k`` in ``ranks``.
+
+    One single-rank partition per rank, from the highest down, each over the prefix the previous one left
+    (which holds the smallest values), and the prefix's maximum for the rank just below it: numpy's
+    partition with several ranks at once is several times slower on a few thousand points."""
+    columns = np.ascontiguousarray(points.T)
+    stats: dict[int, NDArray[np.float64]] = {}
+    limit = columns.shape[1]  # columns[:, :limit] holds the ``limit`` smallest values of each column
+    for k in sorted(ranks, reverse=True):
+        if k == limit - 1:
+            stats[k] = columns[:, :limit].max(axis=1)
+        else:
+            prefix = columns[:, :limit]
+            prefix.partition(k, axis=1)
+            stats[k] = prefix[:, k].copy()
+            limit = k
+    return stats
 
 
 def localize_detections(
