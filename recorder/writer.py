@@ -1,7 +1,7 @@
 """``EpisodeWriter``: one episode into one MCAP file, crash-safe step by step.
 
 Every step is encoded completely first (so a bad value raises before anything of the step is written),
-then its messages are added and ``mcap.writer.Writer.flush()`` closes the chunk and flushes the file
+then its messages are added and ``McapSink.end_step()`` closes the chunk and flushes the file
 (no fsync). ``chunk_size`` is far above one step, so a chunk never closes in the middle of a step:
 each step is one ZSTD chunk, and a run killed at any moment leaves every flushed step readable.
 """
@@ -9,6 +9,8 @@ each step is one ZSTD chunk, and a run killed at any moment leaves every flushed
 from __future__ import annotations
 
 import os
+import struct
+import zlib
 from collections.abc import Mapping, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
 from functools import cache
@@ -16,7 +18,23 @@ from pathlib import Path
 from types import TracebackType
 from typing import IO, Any
 
-from mcap.writer import CompressionType, Writer
+import zstandard
+from mcap.data_stream import RecordBuilder
+from mcap.opcode import Opcode
+from mcap.records import (
+    Channel,
+    ChunkIndex,
+    DataEnd,
+    Footer,
+    Header,
+    McapRecord,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+    SummaryOffset,
+)
+from mcap.writer import MCAP0_MAGIC as MCAP_MAGIC
 
 from ogamus.core import EpisodeInfo, EpisodeResult, GTObject, Intrinsics, RecordingError, StepRecord
 from ogamus.core.types import Vec3
@@ -46,45 +64,164 @@ def topic_schema(topic: str) -> tuple[str, str, bytes, str]:
 
 
 class McapSink:
-    """Our wrapper over ``mcap.writer.Writer``: channels by topic, a chunk per ``end_step``.
+    """Our MCAP writer: what ``mcap.writer.Writer`` writes with ZSTD chunks, every index, statistics, summary
+    offsets and chunk CRCs, byte for byte, with channels by topic and a chunk per ``end_step``.
 
-    Only the Writer's public API is used. The caller owns ``stream`` (``finish`` leaves it open).
-    """
+    Messages are packed straight into the open chunk and its message indexes, one ``struct`` call each: the
+    library's record building, a stream write per field, was most of a replay's writing time. The file's other
+    records (header, schemas, channels, metadata, summary) are the library's own. The caller owns ``stream``
+    (``finish`` leaves it open)."""
 
     def __init__(self, stream: IO[bytes], chunk_size: int = DEFAULT_CHUNK_SIZE) -> None:
-        self._writer = Writer(stream, chunk_size=chunk_size, compression=CompressionType.ZSTD)
-        self._schemas: dict[tuple[str, str, bytes], int] = {}
-        self._channels: dict[str, int] = {}
+        self._stream = stream
+        self._chunk_size = chunk_size
+        self._schemas: dict[tuple[str, str, bytes], Schema] = {}
+        self._channels: dict[str, Channel] = {}
+        self._chunk: list[bytes] = []  # the open chunk's records
+        self._chunk_bytes = 0
+        self._chunk_messages = 0
+        self._chunk_start = self._chunk_end = 0  # log times of the open chunk's messages
+        self._message_indexes: dict[int, list[tuple[int, int]]] = {}  # channel -> (log time, offset in the chunk)
+        self._chunk_indexes: list[ChunkIndex] = []
+        self._metadata_indexes: list[MetadataIndex] = []
+        self._statistics = Statistics(attachment_count=0, channel_count=0, channel_message_counts={}, chunk_count=0,
+                                      message_count=0, metadata_count=0, message_start_time=0, message_end_time=0,
+                                      schema_count=0)
 
     def start(self) -> None:
-        self._writer.start(profile=T.PROFILE, library=T.LIBRARY)
+        self._stream.write(MCAP_MAGIC)
+        self._write_record(Header(profile=T.PROFILE, library=T.LIBRARY))
 
     def channel(self, topic: str, schema_name: str, schema_encoding: str, schema_data: bytes,
                 message_encoding: str, metadata: Mapping[str, str] | None = None) -> int:
         existing = self._channels.get(topic)
         if existing is not None:
-            return existing
+            return existing.id
         key = (schema_name, schema_encoding, schema_data)
-        schema_id = self._schemas.get(key)
-        if schema_id is None:
-            schema_id = self._writer.register_schema(schema_name, schema_encoding, schema_data)
-            self._schemas[key] = schema_id
-        channel_id: int = self._writer.register_channel(topic, message_encoding, schema_id, dict(metadata or {}))
-        self._channels[topic] = channel_id
-        return channel_id
+        schema = self._schemas.get(key)
+        if schema is None:
+            schema = self._schemas[key] = Schema(id=len(self._schemas) + 1, name=schema_name,
+                                                 encoding=schema_encoding, data=schema_data)
+            self._statistics.schema_count += 1
+            self._add_to_chunk(_record_bytes(schema))
+        channel = self._channels[topic] = Channel(id=len(self._channels) + 1, topic=topic,
+                                                  message_encoding=message_encoding, schema_id=schema.id,
+                                                  metadata=dict(metadata or {}))
+        self._statistics.channel_count += 1
+        self._add_to_chunk(_record_bytes(channel))
+        return channel.id
 
     def add(self, channel_id: int, log_time: int, data: bytes, sequence: int) -> None:
-        self._writer.add_message(channel_id, log_time, data, log_time, sequence)
+        stats = self._statistics
+        if stats.message_count == 0:
+            stats.message_start_time = log_time
+        else:
+            stats.message_start_time = min(log_time, stats.message_start_time)
+        stats.message_end_time = max(log_time, stats.message_end_time)
+        counts = stats.channel_message_counts
+        counts[channel_id] = counts.get(channel_id, 0) + 1
+        stats.message_count += 1
+        if self._chunk_messages == 0:
+            self._chunk_start = log_time
+        else:
+            self._chunk_start = min(self._chunk_start, log_time)
+        self._chunk_end = max(self._chunk_end, log_time)
+        self._message_indexes.setdefault(channel_id, []).append((log_time, self._chunk_bytes))
+        self._chunk_messages += 1
+        self._add_to_chunk(_MESSAGE_HEAD.pack(Opcode.MESSAGE, 22 + len(data), channel_id, sequence, log_time,
+                                              log_time) + data)
 
     def metadata(self, name: str, data: Mapping[str, str]) -> None:
-        self._writer.add_metadata(name, dict(data))
+        offset = self._stream.tell()
+        self._statistics.metadata_count += 1
+        record = _record_bytes(Metadata(name=name, metadata=dict(data)))
+        self._metadata_indexes.append(MetadataIndex(offset=offset, length=len(record), name=name))
+        self._stream.write(record)
 
     def end_step(self) -> None:
         """Close the open chunk and flush it to the file: everything so far survives a kill."""
-        self._writer.flush()  # type: ignore[no-untyped-call]
+        self._finish_chunk()
+        self._stream.flush()
 
     def finish(self) -> None:
-        self._writer.finish()  # type: ignore[no-untyped-call]
+        self._finish_chunk()
+        self._write_record(DataEnd(data_section_crc=0))
+        summary_start = self._stream.tell()
+        summary = RecordBuilder()
+        offsets: list[SummaryOffset] = []
+        groups: tuple[tuple[Opcode, Sequence[Any]], ...] = (
+            (Opcode.SCHEMA, list(self._schemas.values())), (Opcode.CHANNEL, list(self._channels.values())),
+            (Opcode.STATISTICS, [self._statistics]), (Opcode.CHUNK_INDEX, self._chunk_indexes),
+            (Opcode.ATTACHMENT_INDEX, []), (Opcode.METADATA_INDEX, self._metadata_indexes))
+        for opcode, records in groups:
+            group_start = summary.count
+            for record in records:
+                record.write(summary)
+            offsets.append(SummaryOffset(group_opcode=opcode, group_start=summary_start + group_start,
+                                         group_length=summary.count - group_start))
+        offset_start = summary_start + summary.count
+        for offset in offsets:
+            offset.write(summary)
+        data: bytes = summary.end()  # type: ignore[no-untyped-call]
+        crc = zlib.crc32(struct.pack("<BQQQ", Opcode.FOOTER, 8 + 8 + 4, summary_start, offset_start),
+                         zlib.crc32(data))
+        self._stream.write(data)
+        self._write_record(Footer(summary_start=summary_start, summary_offset_start=offset_start, summary_crc=crc))
+        self._stream.write(MCAP_MAGIC)
+
+    def _add_to_chunk(self, record: bytes) -> None:
+        self._chunk.append(record)
+        self._chunk_bytes += len(record)
+        if self._chunk_bytes > self._chunk_size:
+            self._finish_chunk()
+
+    def _finish_chunk(self) -> None:
+        """Write the open chunk and its message indexes; a chunk without messages stays open (its schema and
+        channel records go out with the next messages)."""
+        if self._chunk_messages == 0:
+            return
+        self._statistics.chunk_count += 1
+        data = b"".join(self._chunk)
+        compressed = zstandard.compress(data)
+        start = self._stream.tell()
+        head = _CHUNK_HEAD.pack(Opcode.CHUNK, 44 + len(compressed), self._chunk_start, self._chunk_end, len(data),
+                                zlib.crc32(data), 4, b"zstd", len(compressed))
+        self._stream.write(head)
+        self._stream.write(compressed)
+        index_start = start + len(head) + len(compressed)
+        offsets: dict[int, int] = {}
+        parts: list[bytes] = []
+        length = 0
+        for channel_id, entries in self._message_indexes.items():
+            offsets[channel_id] = index_start + length
+            part = _INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, 6 + 16 * len(entries), channel_id, 16 * len(entries)) + \
+                b"".join(_INDEX_ENTRY.pack(t, o) for t, o in entries)
+            parts.append(part)
+            length += len(part)
+        self._stream.write(b"".join(parts))
+        self._chunk_indexes.append(ChunkIndex(
+            message_start_time=self._chunk_start, message_end_time=self._chunk_end, chunk_start_offset=start,
+            chunk_length=len(head) + len(compressed), message_index_offsets=offsets, message_index_length=length,
+            compression="zstd", compressed_size=len(compressed), uncompressed_size=len(data)))
+        self._chunk, self._chunk_bytes, self._chunk_messages = [], 0, 0
+        self._chunk_start = self._chunk_end = 0
+        self._message_indexes = {}
+
+    def _write_record(self, record: McapRecord) -> None:
+        self._stream.write(_record_bytes(record))
+
+
+_MESSAGE_HEAD = struct.Struct("<BQHIQQ")  # opcode, length, channel id, sequence, log time, publish time
+_CHUNK_HEAD = struct.Struct("<BQQQQII4sQ")  # opcode, length, times, sizes, CRC, "zstd" and its length, data length
+_INDEX_HEAD = struct.Struct("<BQHI")  # opcode, length, channel id, entries' length
+_INDEX_ENTRY = struct.Struct("<QQ")  # log time, offset of the message record in the chunk
+
+
+def _record_bytes(record: McapRecord) -> bytes:
+    builder = RecordBuilder()
+    record.write(builder)
+    data: bytes = builder.end()  # type: ignore[no-untyped-call]
+    return data
 
 
 def _plugin(config: Mapping[str, Any], kind: str) -> tuple[str, Any]:
