@@ -241,11 +241,13 @@ def _raw_u16(values: NDArray[np.uint16], encoding: str, ns: int) -> bytes:
 
 
 def _decode_u16(data: bytes, topic: str, encoding: str) -> NDArray[np.uint16]:
+    """The image's pixels, read-only, over the bytes protobuf hands out (the callers convert them anyway)."""
     msg = RawImage.FromString(data)
-    if msg.encoding != encoding or msg.step != 2 * msg.width or len(msg.data) != msg.step * msg.height:
+    pixels = msg.data  # a copy each time it is read
+    if msg.encoding != encoding or msg.step != 2 * msg.width or len(pixels) != msg.step * msg.height:
         raise RecordingError(f"{topic}: expected a {encoding} image with step = 2 x width, got encoding "
-                             f"{msg.encoding!r}, {msg.width}x{msg.height}, step {msg.step}, {len(msg.data)} bytes")
-    values: NDArray[np.uint16] = np.frombuffer(msg.data, dtype="<u2").reshape(msg.height, msg.width).astype(np.uint16)
+                             f"{msg.encoding!r}, {msg.width}x{msg.height}, step {msg.step}, {len(pixels)} bytes")
+    values: NDArray[np.uint16] = np.frombuffer(pixels, dtype="<u2").reshape(msg.height, msg.width)
     return values
 
 
@@ -273,7 +275,9 @@ def encode_mask(mask: NDArray[np.int32], ns: int) -> bytes:
 
 
 def decode_mask(data: bytes) -> NDArray[np.int32]:
-    return _decode_u16(data, T.TOPIC_GT_MASK, T.MASK_ENCODING).astype(np.int32) - 1
+    mask = _decode_u16(data, T.TOPIC_GT_MASK, T.MASK_ENCODING).astype(np.int32)
+    mask -= 1
+    return mask
 
 
 def encode_grid(grid: GridSnapshot, ns: int) -> bytes:

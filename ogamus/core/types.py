@@ -669,7 +669,9 @@ def quantize_depth(depth_m: NDArray[np.floating[Any]]) -> NDArray[np.float32]:
 
 
 def depth_from_millimetres(mm: NDArray[np.uint16]) -> NDArray[np.float32]:
-    return mm.astype(np.float32) / np.float32(1000.0)
+    depth = mm.astype(np.float32)
+    depth /= np.float32(1000.0)
+    return depth
 
 
 def depth_to_millimetres(depth_m: NDArray[np.float32]) -> NDArray[np.uint16]:
@@ -677,7 +679,8 @@ def depth_to_millimetres(depth_m: NDArray[np.float32]) -> NDArray[np.uint16]:
 
 
 def _vec3(v: Any) -> Vec3:
-    seq = list(v)
-    if len(seq) != 3:
-        raise ValueError(f"expected 3 numbers, got {v!r}")
-    return (float(seq[0]), float(seq[1]), float(seq[2]))
+    try:
+        x, y, z = v  # a recording's every object and belief has several: one unpacking, no list
+    except ValueError:
+        raise ValueError(f"expected 3 numbers, got {v!r}") from None
+    return (float(x), float(y), float(z))
