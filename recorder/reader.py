@@ -1,7 +1,7 @@
 """``EpisodeReader``: a recording back as typed ``StepRecord``s, with filters and seeking.
 
 A finished file is read through its summary: ``step(i)``, ``seek(i)`` and the time/step filters look up
-the step's log time in the ``ogamus.steps`` index and let ``SeekingReader`` open only the chunks that
+the step's log time in the ``ogamus.steps`` index and the chunk index opens only the chunks that
 hold it. A file without a summary (a killed run) is scanned front to back instead, keeping its intact
 whole-step prefix (see ``recorder.recovery``); the reader then says ``recovered = True`` and explains in
 ``problems``.
@@ -17,6 +17,7 @@ Files of format 1.0 (before ``/nav/target``) read with ``navigation`` None at ev
 from __future__ import annotations
 
 import bisect
+import io
 import json
 import os
 import struct
@@ -31,9 +32,9 @@ from foxglove_schemas_protobuf.CompressedImage_pb2 import CompressedImage
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError, UnsupportedCompressionError
 from mcap.opcode import Opcode
-from mcap.reader import SeekingReader
-from mcap.records import Chunk, ChunkIndex, Message
+from mcap.records import Channel, Chunk, ChunkIndex, Message, Metadata, MetadataIndex, Schema, Statistics
 from mcap.stream_reader import CRCValidationError
+from mcap.summary import Summary
 from numpy.typing import NDArray
 
 from ogamus.core import (
@@ -119,14 +120,12 @@ class _IndexedSource:
         self.problems = problems
         self._damaged: set[int] = set()
         with open(path, "rb") as stream:
-            _check_summary_crc(stream, path)
-            reader = SeekingReader(stream)
-            summary = reader.get_summary()
+            summary = _read_summary(stream, path)
             if summary is None or (not summary.chunk_indexes and summary.statistics is None):
                 raise RecordingError(f"{path}: the file has a footer but no summary")
             self._summary = summary
             self._chunks = sorted(summary.chunk_indexes, key=lambda c: (c.message_start_time, c.chunk_start_offset))
-            self._metadata = [(m.name, dict(m.metadata)) for m in reader.iter_metadata()]
+            self._metadata = [(m.name, dict(m.metadata)) for m in _read_metadata(stream, summary.metadata_indexes)]
             counts: dict[str, int] = {}
             if summary.statistics is not None:
                 for channel_id, count in summary.statistics.channel_message_counts.items():
@@ -662,11 +661,11 @@ class EpisodeReader:
 _FOOTER_SIZE = 1 + 8 + 8 + 8 + 4  # opcode, length, summary_start, summary_offset_start, summary_crc
 
 
-def _check_summary_crc(stream: Any, path: Path) -> None:
-    """Raise ``RecordingError`` when the footer's summary CRC does not match: the index cannot be trusted then
-    (``SeekingReader`` does not check it), and the caller reads the file front to back instead."""
-    import zlib
-
+def _read_summary(stream: Any, path: Path) -> Summary | None:
+    """The summary section's records, what ``SeekingReader.get_summary`` gives (None for a file without one),
+    once the footer's CRC of them is checked (``SeekingReader`` does not check it: a mismatch raises
+    ``RecordingError`` and the caller reads the file front to back instead). Chunk indexes are parsed with a
+    ``struct`` call per group of fields: mcap's read per field was most of opening a recording."""
     stream.seek(0, os.SEEK_END)
     size = stream.tell()
     footer_at = size - len(MCAP_MAGIC) - _FOOTER_SIZE
@@ -675,16 +674,65 @@ def _check_summary_crc(stream: Any, path: Path) -> None:
     stream.seek(footer_at)
     footer = stream.read(_FOOTER_SIZE)
     summary_start, _, crc = struct.unpack("<QQI", footer[9:])
-    if footer[0] != 0x02 or not 0 <= summary_start <= footer_at:
+    if footer[0] != Opcode.FOOTER or not 0 <= summary_start <= footer_at:
         raise RecordingError(f"{path}: the footer record is damaged")
-    if crc == 0 or summary_start == 0:
-        stream.seek(0)
-        return  # the writer did not compute one
+    if summary_start == 0:
+        return None
     stream.seek(summary_start)
-    summary = stream.read(footer_at + _FOOTER_SIZE - 4 - summary_start)
-    stream.seek(0)
-    if zlib.crc32(summary) != crc:
+    data = stream.read(footer_at - summary_start)
+    if crc != 0 and zlib.crc32(footer[:-4], zlib.crc32(data)) != crc:  # the writer may not compute one
         raise RecordingError(f"{path}: the summary section fails its CRC check (damaged index)")
+    summary = Summary()
+    position, end = 0, len(data)
+    while position < end:
+        opcode, length = _RECORD_HEAD.unpack_from(data, position)
+        start, position = position + _RECORD_HEAD.size, position + _RECORD_HEAD.size + length
+        if position > end:
+            raise RecordingError(f"{path}: a summary record runs past the summary section")
+        if opcode == Opcode.CHUNK_INDEX:
+            summary.chunk_indexes.append(_chunk_index(data, start))
+        elif opcode in _SUMMARY_RECORDS:
+            record = _SUMMARY_RECORDS[opcode].read(ReadDataStream(io.BytesIO(data[start:position])))
+            if isinstance(record, Schema):
+                summary.schemas[record.id] = record
+            elif isinstance(record, Channel):
+                summary.channels[record.id] = record
+            elif isinstance(record, Statistics):
+                summary.statistics = record
+            else:
+                summary.metadata_indexes.append(record)
+    return summary
+
+
+_SUMMARY_RECORDS: dict[int, Any] = {Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel, Opcode.STATISTICS: Statistics,
+                                    Opcode.METADATA_INDEX: MetadataIndex}  # attachment indexes, offsets: not read
+_CHUNK_INDEX_HEAD = struct.Struct("<QQQQI")  # message start and end time, chunk offset and length, offsets' length
+_CHUNK_INDEX_OFFSET = struct.Struct("<HQ")  # channel id, offset of its message index
+_CHUNK_INDEX_TAIL = struct.Struct("<QI")  # message index length, compression name's length
+
+
+def _chunk_index(data: bytes, at: int) -> ChunkIndex:
+    start_time, end_time, chunk_offset, chunk_length, offsets_length = _CHUNK_INDEX_HEAD.unpack_from(data, at)
+    at += _CHUNK_INDEX_HEAD.size
+    offsets = dict(_CHUNK_INDEX_OFFSET.iter_unpack(data[at:at + offsets_length]))
+    at += offsets_length
+    index_length, name_length = _CHUNK_INDEX_TAIL.unpack_from(data, at)
+    at += _CHUNK_INDEX_TAIL.size
+    compression = str(data[at:at + name_length], "utf-8")
+    compressed_size, uncompressed_size = struct.unpack_from("<QQ", data, at + name_length)
+    return ChunkIndex(message_start_time=start_time, message_end_time=end_time, chunk_start_offset=chunk_offset,
+                      chunk_length=chunk_length, message_index_offsets=offsets, message_index_length=index_length,
+                      compression=compression, compressed_size=compressed_size, uncompressed_size=uncompressed_size)
+
+
+def _read_metadata(stream: Any, indexes: Iterable[MetadataIndex]) -> Iterator[Metadata]:
+    """The metadata records the summary indexes, in its order (``SeekingReader.iter_metadata``)."""
+    for index in indexes:
+        stream.seek(index.offset)
+        opcode, length = _RECORD_HEAD.unpack(stream.read(_RECORD_HEAD.size))
+        if opcode != Opcode.METADATA:
+            raise McapError(f"expected a metadata record at byte {index.offset}, got opcode {opcode}")
+        yield Metadata.read(ReadDataStream(io.BytesIO(stream.read(length))))
 
 
 def _ends_with_magic(path: Path) -> bool:
