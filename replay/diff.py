@@ -131,8 +131,9 @@ def diff_beliefs(logged: Belief, replayed: Belief, truth: GroundTruth | None = N
                  min_sightings: int = 2, skipped: str | None = None) -> StepDiff:
     old, new = logged.probability(), replayed.probability()
     old_ids, new_ids = {o.id for o in logged.objects}, {o.id for o in replayed.objects}
+    # Atom.order sorts as the atoms' own comparison does, as plain tuples
     changed = tuple(
-        (str(a), old[a], new[a]) for a in sorted(set(old) & set(new))
+        (str(a), old[a], new[a]) for a in sorted(old.keys() & new.keys(), key=Atom.order)
         if abs(old[a] - new[a]) > PROBABILITY_TOLERANCE
     )
     logged_score = replayed_score = None
@@ -143,8 +144,8 @@ def diff_beliefs(logged: Belief, replayed: Belief, truth: GroundTruth | None = N
         replayed_score = logged_score if same else score_belief(replayed, truth, min_sightings)
     return StepDiff(
         step=replayed.step if step is None else step,
-        added=tuple((str(a), new[a]) for a in sorted(set(new) - set(old))),
-        removed=tuple((str(a), old[a]) for a in sorted(set(old) - set(new))),
+        added=tuple((str(a), new[a]) for a in sorted(new.keys() - old.keys(), key=Atom.order)),
+        removed=tuple((str(a), old[a]) for a in sorted(old.keys() - new.keys(), key=Atom.order)),
         changed=changed,
         state_added=_names(replayed.state - logged.state),
         state_removed=_names(logged.state - replayed.state),
