@@ -1,7 +1,9 @@
 """``replay`` benchmark: re-analysis steps per second, Rerun export and plot time, on synthetic recordings.
 
 Recordings are made with ``replay.testing.record_live`` at the simulator's frame size (224x224), then
-replayed with their own plug-ins (faithful, checked) and with a swapped predictor.
+replayed with their own plug-ins (faithful, checked) and with a swapped predictor. A directory of
+``POOL_EPISODES`` recordings (``POOL_STEPS_PER_STEP`` x ``--steps`` long) is replayed in-process and by two
+spawned workers, and two one-step recordings by two workers: what starting them costs.
 """
 
 from __future__ import annotations
@@ -55,21 +57,29 @@ def bench_replay(args: argparse.Namespace) -> dict[str, Any]:
         start = time.perf_counter()
         plot_episode(source, root / "ep.png")
         out["plot_s"] = round(time.perf_counter() - start, 3)
-        pool = root / "pool"
-        pool.mkdir()
-        for i in range(POOL_EPISODES):
-            record_live(pool / f"ep{i}.mcap", "gt", "gt", steps=steps, seed=seed + i, size=FRAME, episode=f"ep{i}")
+        pool_steps = POOL_STEPS_PER_STEP * steps
+        pool_key = f"directory_{POOL_EPISODES}x{pool_steps}_workers"
+        for name, episodes, length in (("pool", POOL_EPISODES, pool_steps), ("start", 2, 1)):
+            (root / name).mkdir()
+            for i in range(episodes):
+                record_live(root / name / f"ep{i}.mcap", "gt", "gt", steps=length, seed=seed + i, size=FRAME,
+                            episode=f"ep{i}")
         for workers in (1, 2):
             start = time.perf_counter()
-            replay_directory(pool, root / f"pool-out-{workers}", ReplayOptions(predictor="geometric"), workers=workers)
-            out[f"directory_{POOL_EPISODES}x{steps}_workers{workers}_s"] = round(time.perf_counter() - start, 3)
-    pool_key = f"directory_{POOL_EPISODES}x{steps}_workers"
+            replay_directory(root / "pool", root / f"pool-out-{workers}", ReplayOptions(predictor="geometric"),
+                             workers=workers)
+            out[f"{pool_key}{workers}_s"] = round(time.perf_counter() - start, 3)
+        start = time.perf_counter()  # two one-step recordings: what starting the workers costs
+        replay_directory(root / "start", root / "start-out", ReplayOptions(predictor="geometric"), workers=2)
+        out["directory_workers2_start_s"] = round(time.perf_counter() - start, 3)
     speed_up = out[f"{pool_key}1_s"] / out[f"{pool_key}2_s"]
     out["headline"] = [
         {"what": "replay gt+gt, one core", "measured": out["gt+gt"]["replay_steps_per_s"], "unit": "steps/s",
          "target": REPLAY_TARGET, "met": out["gt+gt"]["replay_steps_per_s"] >= REPLAY_TARGET},
-        {"what": f"replay of {POOL_EPISODES} recordings, 2 spawned workers (their start-up included)",
-         "measured": round(speed_up, 2), "unit": "x in-process", "reference": "free cores bound it",
+        {"what": f"replay of {POOL_EPISODES} recordings x {pool_steps} steps, 2 spawned workers (their start-up "
+                 f"included)",
+         "measured": round(speed_up, 2), "unit": "x in-process",
+         "reference": f"starting 2 workers {out['directory_workers2_start_s']} s; free cores bound it",
          "target": 1.8, "met": speed_up >= 1.8},
         {"what": "Rerun export (with a comparison), SDK loaded", "measured": out["export_rrd_compare_steps_per_s"],
          "unit": "steps/s", "reference": f"first export {out['export_rrd_first_s']} s with the SDK's import",
@@ -79,6 +89,9 @@ def bench_replay(args: argparse.Namespace) -> dict[str, Any]:
 
 
 POOL_EPISODES = 8
+# the directory's recordings are this many times --steps long: a pool's start-up (a second or so of imports per
+# worker) is paid once per run, and real directories hold episodes of hundreds of steps
+POOL_STEPS_PER_STEP = 4
 REPLAY_TARGET = 500.0  # steps/s a core, gt+gt, images decoded
 EXPORT_TARGET = 200.0
 
