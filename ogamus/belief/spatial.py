@@ -100,6 +100,22 @@ def pixel_rays(intrinsics: Intrinsics, us: NDArray[np.int_], vs: NDArray[np.int_
     return np.stack([x, y, np.ones_like(x)], axis=-1)
 
 
+def patch_points(intrinsics: Intrinsics, x0: int, y0: int, vs: NDArray[np.int_], us: NDArray[np.int_],
+                 depth: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Camera-frame points of the pixels ``(x0 + us, y0 + vs)`` at ``depth``: ``pixel_rays(...) * depth`` bit
+    for bit, with the rays' x and y computed once per column and row the pixels span (a box's thousands of
+    pixels share a few dozen of each)."""
+    points = np.empty((depth.size, 3))
+    if depth.size == 0:
+        return points
+    columns = (np.arange(x0, x0 + int(us.max()) + 1).astype(np.float64) + 0.5 - intrinsics.cx) / intrinsics.fx
+    rows = (np.arange(y0, y0 + int(vs.max()) + 1).astype(np.float64) + 0.5 - intrinsics.cy) / intrinsics.fy
+    np.multiply(columns[us], depth, out=points[:, 0])
+    np.multiply(rows[vs], depth, out=points[:, 1])
+    points[:, 2] = depth
+    return points
+
+
 def camera_to_map(points: NDArray[np.float64], pose: Pose) -> NDArray[np.float64]:
     """Camera-frame points (N x 3) into the pose's parent frame (the map frame for ``Observation.pose``)."""
     out: NDArray[np.float64] = points @ pose.rotation().T

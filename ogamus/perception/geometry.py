@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ogamus.belief.spatial import camera_to_map, pixel_rays
+from ogamus.belief.spatial import camera_to_map, patch_points
 from ogamus.core.errors import ConfigError
 from ogamus.core.types import Box, Detection, Intrinsics, Observation, Pose, Vec3
 
@@ -98,8 +98,7 @@ def back_project_box(
     valid = np.isfinite(patch) & (patch > 0.0) & (patch <= max_depth)
     vs, us = np.nonzero(valid)
     d = patch[vs, us]
-    rays = pixel_rays(intrinsics, us + x0, vs + y0)
-    return rays * d[:, None], d
+    return patch_points(intrinsics, x0, y0, vs, us, d), d
 
 
 def localize(
@@ -122,15 +121,8 @@ def localize(
     if central.size == 0:
         return None
     box_depth = patch[valid]
-    # pixel_rays' values, computed once per column and row of the box, times depth (the ray's z is 1)
     vs, us = np.nonzero(valid)
-    camera = np.empty((box_depth.size, 3))
-    np.multiply(((np.arange(x0, x1).astype(np.float64) + 0.5 - intrinsics.cx) / intrinsics.fx)[us], box_depth,
-                out=camera[:, 0])
-    np.multiply(((np.arange(y0, y1).astype(np.float64) + 0.5 - intrinsics.cy) / intrinsics.fy)[vs], box_depth,
-                out=camera[:, 1])
-    camera[:, 2] = box_depth
-    box_points = camera_to_map(camera, pose)
+    box_points = camera_to_map(patch_points(intrinsics, x0, y0, vs, us, box_depth), pose)
     position = box_points.take(central, axis=0).mean(axis=0)
     reference = _median(box_depth.take(central))
     object_points = box_points.compress(_object_pixels(box_depth, box_points[:, 2], reference, cfg), axis=0)
