@@ -73,8 +73,8 @@ def add_train_parser(sub: Any) -> None:
                              "precision (default: best F1)")
     parser.add_argument("--repeat-threshold", type=float, default=None,
                         help="detector: repeat-factor sampling; a frame holding a class that fewer than this share "
-                             "of the training frames hold is drawn sqrt(threshold / share) times an epoch "
-                             "(LVIS; default off)")
+                             "of the training frames hold is drawn sqrt(threshold / share) times an epoch; "
+                             "classifier: the same per box, over the shares of the object boxes (LVIS; default off)")
     parser.add_argument("--init", type=Path, default=None,
                         help="fine-tune: start from the weights of this checkpoint (same kind; its width wins)")
     parser.add_argument("--no-augment", dest="augment", action="store_false",

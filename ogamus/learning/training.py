@@ -66,7 +66,8 @@ class TrainConfig:
     # detector, classifier: the default threshold is the one of best recall at this validation precision
     operating_precision: float | None = None
     # detector: repeat-factor sampling (Gupta et al., LVIS, 2019): a frame holding a class seen in fewer than
-    # this share of the training frames is drawn sqrt(share threshold / class share) times an epoch
+    # this share of the training frames is drawn sqrt(share threshold / class share) times an epoch;
+    # classifier: the same per box, over the shares of the object boxes (``box_repeat_factors``)
     repeat_threshold: float | None = None
 
     def __post_init__(self) -> None:
@@ -633,6 +634,32 @@ def _box_arrays(folder: Path, split: str) -> tuple[dict[str, NDArray[Any]], dict
     return _detector_arrays(folder, split), load_arrays(folder, "boxes", split), found
 
 
+def box_repeat_factors(labels: NDArray[np.integer[Any]], background: int, threshold: float) -> NDArray[np.float64]:
+    """Per box, LVIS's repeat factor at the level of boxes: ``max(1, sqrt(threshold / f(c)))`` for a box of
+    object class ``c``, ``f(c)`` the share of the object boxes (GT and detected, background left out) of
+    class ``c``; 1 for background and half-hits.
+
+    Each box is kept with a chance (``TRUTH_SHARE``, ``DETECTED_SHARE``), so a rare class kept its few
+    boxes at the same 30 %: a fork's GT box was called background at 0.57-0.86 by the classifier trained so."""
+    labels = np.asarray(labels, np.int64)
+    objects = (labels >= 0) & (labels != background)
+    counts = np.bincount(labels[objects], minlength=background)
+    share = counts / max(1, int(objects.sum()))
+    out = np.ones(len(labels))
+    out[objects] = np.maximum(1.0, np.sqrt(threshold / np.maximum(share[labels[objects]], 1e-12)))
+    return out
+
+
+def box_rows(labelled: NDArray[np.bool_], expected: NDArray[np.float64],
+             draws: NDArray[np.float64]) -> NDArray[np.int64]:
+    """The training rows of one draw: box ``i`` (if labelled) ``floor(e_i)`` times and once more when
+    ``draws[i] < e_i - floor(e_i)``, ``e_i = expected[i]``. With every ``e_i < 1`` that is the plain
+    "kept with chance ``e_i``"."""
+    whole = np.floor(expected)
+    copies = np.where(labelled, whole + (draws < expected - whole), 0).astype(np.int64)
+    return np.repeat(np.arange(len(labelled), dtype=np.int64), copies)
+
+
 def _box_tensors(images: NDArray[np.uint8], b: dict[str, NDArray[Any]], rows: NDArray[np.int64]) -> Batch:
     frames, boxes = b["frame"][rows].tolist(), b["boxes"][rows].tolist()
     crops = np.stack([box_crop(images[f], (x0, y0, x1, y1)) for f, (x0, y0, x1, y1) in zip(frames, boxes, strict=True)])
@@ -703,7 +730,9 @@ def train_classifier(data: Path, out: Path, config: TrainConfig) -> dict[str, An
         raise DatasetError(f"{data}: extracted with detector weights {detector_path}, which are not there")
     labelled = train_b["labels"] >= 0
     share = np.where(train_b["detected"], DETECTED_SHARE, TRUTH_SHARE)
-    train_rows = np.flatnonzero(labelled & (rng.random(len(labelled)) < share))
+    if config.repeat_threshold is not None:
+        share = share * box_repeat_factors(train_b["labels"], len(CLASSES), config.repeat_threshold)
+    train_rows = box_rows(labelled, share, rng.random(len(labelled)))
     val_rows = np.flatnonzero(val_b["detected"] & (val_b["scores"] >= CLASSIFIER_FLOOR))
     val_labelled = val_b["labels"][val_rows] >= 0
     if len(train_rows) == 0 or not val_labelled.any():

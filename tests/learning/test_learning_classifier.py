@@ -7,6 +7,7 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 from torch import nn
@@ -17,7 +18,17 @@ from ogamus.core.errors import ConfigError
 from ogamus.learning.checkpoints import file_digest, load_checkpoint
 from ogamus.learning.datasets import DatasetError, load_arrays
 from ogamus.learning.models import BoxClassifier, second_stage
-from ogamus.learning.training import ALPHAS, Batch, TrainConfig, _box_arrays, _box_tensors, _fit, train
+from ogamus.learning.training import (
+    ALPHAS,
+    Batch,
+    TrainConfig,
+    _box_arrays,
+    _box_tensors,
+    _fit,
+    box_repeat_factors,
+    box_rows,
+    train,
+)
 from ogamus.perception.detectors import DETECTORS, Detector
 from ogamus.perception.testing import DetectorContract, contract_observations
 
@@ -110,3 +121,23 @@ class TestTwoStageDetectorContract(DetectorContract):
     def make_detector(self) -> Detector:
         return DETECTORS.create("learned", weights=str(self.weights["detector"]), classifier=str(self.classifier),
                                 score_threshold=0.0)
+
+
+def test_box_repeat_factors_raise_the_boxes_of_rare_classes_only() -> None:
+    background = 4
+    # class 0: 90 boxes, class 1: 10; background and half-hits are never repeated
+    labels = np.array([0] * 90 + [1] * 10 + [background] * 50 + [-1] * 5)
+    factors = box_repeat_factors(labels, background, threshold=0.4)
+    assert factors[:90] == pytest.approx(np.ones(90))  # share 0.9 > 0.4
+    assert factors[90:100] == pytest.approx(np.full(10, 2.0))  # sqrt(0.4 / 0.1)
+    assert factors[100:] == pytest.approx(np.ones(55))
+    assert box_repeat_factors(labels, background, threshold=0.01) == pytest.approx(np.ones(len(labels)))
+
+
+def test_box_rows_keep_the_plain_draw_below_one_and_copy_above() -> None:
+    labelled = np.array([True, True, False, True])
+    draws = np.array([0.2, 0.9, 0.0, 0.5])
+    # below one: kept when the draw is under the chance (the sampling before repeat factors, unchanged)
+    assert box_rows(labelled, np.full(4, 0.3), draws).tolist() == [0]
+    # 2.6 expected: twice, and a third time when the draw is under 0.6; an unlabelled box never
+    assert box_rows(labelled, np.full(4, 2.6), draws).tolist() == [0, 0, 0, 1, 1, 3, 3, 3]
