@@ -7,8 +7,8 @@ the outcome says where it stopped (``status == "stopped"``). Problems found befo
 plug-in, missing ground truth or depth) raise before any file is written.
 
 ``replay_directory`` checks every recording first, then runs them as ``ReplayJob`` units on the backends
-of ``ogamus.core.workers`` (``--workers N`` local processes or ``--ray ADDRESS``), the same code as ``eval``;
-a re-run skips outputs that are already complete.
+of ``ogamus.core.workers`` (``--workers N`` local processes, forked where safe, or ``--ray ADDRESS``), the
+same code as ``eval``; a re-run skips outputs that are already complete.
 """
 
 from __future__ import annotations
@@ -257,7 +257,11 @@ def replay_directory(source: str | Path, output: str | Path, options: ReplayOpti
     for path in files:
         prepare(path, options)
     jobs = [ReplayJob(path, output / path.relative_to(source), options) for path in files]
-    backend = make_backend(min(workers, len(jobs)) if workers is not None else None, ray)
+    for module in DEFAULT_PLUGIN_MODULES:
+        importlib.import_module(module)  # here too: forked workers start with them
+    # a replay runs no simulator: its workers may be forked from this process, which has imported what they
+    # need (spawned ones import it anew, about half a second of CPU each)
+    backend = make_backend(min(workers, len(jobs)) if workers is not None else None, ray, fork=True)
     bar = None
     if progress:
         from tqdm import tqdm

@@ -7,8 +7,9 @@ One protocol for every analysis that fans out over episodes (``eval``, ``replay`
 * a ``Worker`` is a process's long-lived state: named resources made on first use and kept across
   units (a simulator, agents, recorders), closed when the process ends;
 * ``Backend.run(units)`` yields the outcomes as the units finish: ``InProcess()``, ``LocalPool(n)``
-  (``spawn`` processes: pybullet and forked state do not mix), ``RayPool(address)`` (``pip install
-  'ogamus[ray]'``; ``"local"`` starts a private instance, every node needs ogamus installed).
+  (``spawn`` processes: pybullet and forked state do not mix; ``LocalPool(n, fork=True)`` forks them where
+  that is safe, for work that runs no simulator), ``RayPool(address)`` (``pip install 'ogamus[ray]'``;
+  ``"local"`` starts a private instance, every node needs ogamus installed).
 
 A unit should return its own failure as an outcome rather than raise: a raise reaches the caller
 as the failure of the whole run.
@@ -31,7 +32,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 from ogamus.core.errors import ConfigError, OgamusError
 
 if TYPE_CHECKING:
-    import multiprocessing.queues
+    import multiprocessing.sharedctypes
 
 
 class WorkerError(OgamusError):
@@ -92,13 +93,18 @@ def exit_with_parent(poll_seconds: float = 1.0) -> None:
     threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
 
 
-def _init_pool_worker(labels: multiprocessing.queues.Queue[str]) -> None:
+def _init_pool_worker(started: multiprocessing.sharedctypes.Synchronized[int]) -> None:
     import atexit
+    from multiprocessing import util
 
     exit_with_parent()
+    with started.get_lock():  # the workers' labels: 0, 1, ... in the order they start
+        label = started.value
+        started.value += 1
     global _PROCESS_WORKER
-    _PROCESS_WORKER = Worker(labels.get(timeout=60))
-    atexit.register(_PROCESS_WORKER.close)
+    _PROCESS_WORKER = worker = Worker(str(label))
+    atexit.register(worker.close)  # a spawned process ends through atexit ...
+    util.Finalize(worker, worker.close, exitpriority=0)  # ... a forked one through os._exit (close twice: a no-op)
 
 
 def run_in_process_worker(work: Work) -> Any:
@@ -135,27 +141,41 @@ class InProcess:
 
 
 class LocalPool:
-    """``workers`` spawned processes; each keeps its resources across units."""
+    """``workers`` local processes; each keeps its resources across units.
+
+    Spawned by default: a fresh interpreter that imports what the units need (about half a second of CPU per
+    worker for a replay's modules). ``fork=True`` forks them from this process instead, with its modules
+    already imported, where ``start_method`` finds that safe; only for units that never start a simulator
+    (pybullet's state does not survive a fork)."""
 
     name = "local-pool"
 
-    def __init__(self, workers: int) -> None:
+    def __init__(self, workers: int, *, fork: bool = False) -> None:
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
             raise ConfigError(f"workers must be a positive integer, got {workers!r}")
         self.workers = workers
+        self.fork = fork
+
+    def start_method(self) -> str:
+        """``fork`` when asked for, offered by the platform, and this process runs no other Python thread (a
+        thread's locks would stay held in the child: a progress bar's monitor, a viewer's logger); else ``spawn``."""
+        import multiprocessing
+        import threading
+
+        if self.fork and "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1:
+            return "fork"
+        return "spawn"
 
     def run(self, jobs: Sequence[Work]) -> Iterator[Any]:
         import multiprocessing
 
         if not jobs:
             return
-        context = multiprocessing.get_context("spawn")
-        labels: multiprocessing.queues.Queue[str] = context.Queue()
+        context = multiprocessing.get_context(self.start_method())
+        started = context.Value("i", 0)  # shared memory and a semaphore: no feeder thread in this process
         count = min(self.workers, len(jobs))
-        for i in range(count):
-            labels.put(str(i))
         executor = ProcessPoolExecutor(max_workers=count, mp_context=context, initializer=_init_pool_worker,
-                                       initargs=(labels,))
+                                       initargs=(started,))
         try:
             pending: set[Future[Any]] = {executor.submit(run_in_process_worker, job) for job in jobs}
             while pending:
@@ -225,8 +245,9 @@ def _import_ray() -> Any:
         raise ConfigError(f"--ray needs the optional dependency ray: pip install 'ogamus[ray]' ({exc})") from exc
 
 
-def make_backend(workers: int | None = None, ray_address: str | None = None) -> Backend:
-    """``--workers N`` / ``--ray ADDRESS`` to a backend: one worker runs here, more in a spawned pool."""
+def make_backend(workers: int | None = None, ray_address: str | None = None, *, fork: bool = False) -> Backend:
+    """``--workers N`` / ``--ray ADDRESS`` to a backend: one worker runs here, more in a local pool (spawned, or
+    forked where safe with ``fork``: see ``LocalPool``)."""
     if ray_address is not None:
         if workers is not None:
             raise ConfigError("give either --workers N (local processes) or --ray ADDRESS, not both")
@@ -234,7 +255,7 @@ def make_backend(workers: int | None = None, ray_address: str | None = None) -> 
     count = workers if workers is not None else max(1, os.cpu_count() or 1)
     if count == 1:
         return InProcess()
-    return LocalPool(count)
+    return LocalPool(count, fork=fork)
 
 
 LOCK_NAME = ".ogamus.lock"

@@ -144,6 +144,8 @@ def test_backend_choice() -> None:
         make_backend(2, "auto")
     with pytest.raises(ConfigError, match="positive"):
         LocalPool(0)
+    assert isinstance(two := make_backend(2), LocalPool) and two.start_method() == "spawn"  # simulators
+
 
 
 def test_recordings_go_to_one_folder_per_row_and_worker(tmp_path: Path) -> None:

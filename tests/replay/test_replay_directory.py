@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import json
+import multiprocessing
+import os
+import threading
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
 from ogamus.cli import main
+from ogamus.core.workers import LocalPool, Worker, make_backend
 from recorder.reader import EpisodeReader
 from replay.errors import MissingSensorsError, ReplayError
 from replay.runner import SUMMARY_NAME, ReplayOptions, replay_directory, summary, summary_table
@@ -34,6 +39,7 @@ def test_two_workers_give_the_same_per_episode_diffs_as_one(episodes: Path, tmp_
         assert a.output.parent == tmp_path / "one" and b.output.parent == tmp_path / "two"
         beliefs = [[r.belief for r in EpisodeReader(o.output).steps()] for o in (a, b)]
         assert beliefs[0] == beliefs[1]
+        assert a.output.read_bytes() == b.output.read_bytes()  # forked workers write what this process writes
     # ep0 was recorded with gt + gt: replaying with the gt predictor reproduces it, the others change
     identical = {o.source.name: o.diff.totals["identical_steps"] == o.diff.totals["steps"]
                  for o in serial if o.diff is not None}
@@ -96,3 +102,31 @@ def test_recordings_in_sub_folders_keep_their_relative_paths(episodes: Path, tmp
     outcomes = replay_directory(nested, tmp_path / "out", ReplayOptions())
     assert [o.output.relative_to(tmp_path / "out").as_posix() for o in outcomes] == [
         "gt/worker-0/ep0.mcap", "gt/worker-1/ep1.mcap"]
+
+
+@dataclass(frozen=True)
+class WhereAmI:
+    """A unit of work that says which worker ran it, in which process."""
+
+    n: int
+
+    def run_in(self, worker: Worker) -> tuple[int, str, int]:
+        return self.n, worker.label, os.getpid()
+
+
+@pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods(), reason="no fork on this platform")
+def test_a_forking_pool_forks_only_from_a_single_threaded_process() -> None:
+    pool = LocalPool(2, fork=True)
+    assert pool.start_method() == "fork"
+    assert isinstance(replaying := make_backend(2, fork=True), LocalPool) and replaying.fork
+    outcomes = sorted(pool.run([WhereAmI(i) for i in range(6)]))
+    assert [n for n, _, _ in outcomes] == list(range(6))
+    assert {label for _, label, _ in outcomes} <= {"0", "1"} and os.getpid() not in {p for _, _, p in outcomes}
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait)
+    other.start()
+    try:  # another thread's locks would stay held in a forked child: spawned then
+        assert pool.start_method() == "spawn"
+    finally:
+        stop.set()
+        other.join()
