@@ -478,6 +478,11 @@ def encode_scene_truth(objects: tuple[GTObject, ...], ns: int, entities: SceneEn
 # --------------------------------------------------------------------------- JSON payloads
 
 
+def encode_belief(step: int, belief: Belief) -> bytes:
+    """``/belief``: the step's belief as JSON (what the reader's ``Belief.from_dict`` reads back)."""
+    return dump_json({"step": step, "belief": belief.to_dict()}, f"step {step} {T.TOPIC_BELIEF}").encode()
+
+
 def state_payload(record: StepRecord) -> dict[str, Any]:
     obs = record.observation
     return {

@@ -22,10 +22,10 @@ import json
 import os
 import struct
 import zlib
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeVar
 
 import numpy as np
 from foxglove_schemas_protobuf.CompressedImage_pb2 import CompressedImage
@@ -147,6 +147,7 @@ class _IndexedSource:
                  ending_at: int | None) -> Iterator[RecordedMessage]:
         summary = self._summary
         wanted = None if topics is None else {cid for cid, ch in summary.channels.items() if ch.topic in topics}
+        decompressor = _decompressor()  # one per pass (a context is not shared between threads)
         with open(self.path, "rb") as stream:
             for index in self._chunks:
                 if (starting_at is not None and index.message_end_time < starting_at) or (
@@ -154,7 +155,7 @@ class _IndexedSource:
                     continue
                 if wanted is not None and index.message_index_offsets and not wanted & set(index.message_index_offsets):
                     continue
-                for message in sorted(self._read_chunk(stream, index), key=lambda m: m.log_time):
+                for message in sorted(self._read_chunk(stream, index, decompressor), key=lambda m: m.log_time):
                     if (wanted is not None and message.channel_id not in wanted) or (
                             starting_at is not None and message.log_time < starting_at) or (
                             ending_at is not None and message.log_time > ending_at):
@@ -166,10 +167,10 @@ class _IndexedSource:
                     yield RecordedMessage(channel.topic, "" if schema is None else schema.name, message.sequence,
                                           message.log_time, message.data)
 
-    def _read_chunk(self, stream: Any, index: ChunkIndex) -> list[Message]:
+    def _read_chunk(self, stream: Any, index: ChunkIndex, decompressor: Any = None) -> list[Message]:
         try:
             stream.seek(index.chunk_start_offset + 1 + 8)  # past the record's opcode and length
-            messages = chunk_messages(Chunk.read(ReadDataStream(stream)))
+            messages = chunk_messages(Chunk.read(ReadDataStream(stream)), decompressor)
         except _damage_errors() as exc:
             offset = index.chunk_start_offset
             if offset not in self._damaged:
@@ -184,14 +185,19 @@ _MESSAGE_HEAD = struct.Struct("<HIQQ")  # channel id, sequence, log time, publis
 _RECORD_HEAD = struct.Struct("<BQ")  # opcode, length
 
 
-def chunk_messages(chunk: Chunk) -> list[Message]:
+def _decompressor() -> Any:
+    import zstandard
+
+    return zstandard.ZstdDecompressor()
+
+
+def chunk_messages(chunk: Chunk, decompressor: Any = None) -> list[Message]:
     """The message records of one chunk, its CRC checked: what ``mcap``'s ``breakup_chunk`` gives, parsed with
     one ``struct`` call per record instead of a stream read per field (a third of a replay's reading time).
-    A torn record raises ``EOFError``; a wrong CRC, ``mcap``'s ``CRCValidationError``."""
+    A torn record raises ``EOFError``; a wrong CRC, ``mcap``'s ``CRCValidationError``. ``decompressor``: a
+    ``zstandard.ZstdDecompressor`` to reuse across chunks (else one is made for this chunk)."""
     if chunk.compression == "zstd":
-        import zstandard
-
-        data: bytes = zstandard.decompress(chunk.data, chunk.uncompressed_size)
+        data: bytes = (decompressor or _decompressor()).decompress(chunk.data, max_output_size=chunk.uncompressed_size)
     elif chunk.compression == "":
         data = chunk.data
     else:
@@ -466,25 +472,34 @@ class EpisodeReader:
 
     def steps_with_messages(self, topics: Iterable[str] | None = None, *, start_time: float | None = None,
                             end_time: float | None = None, start_step: int | None = None,
-                            end_step: int | None = None) -> Iterator[tuple[StepRecord, Mapping[str, RecordedMessage]]]:
+                            end_step: int | None = None, undecoded: Iterable[str] = ()
+                            ) -> Iterator[tuple[StepRecord, Mapping[str, RecordedMessage]]]:
         """``steps``, each with its raw messages by topic (what a replay copies byte for byte): one pass over
-        the file for both."""
+        the file for both. Topics in ``undecoded`` are read and handed over raw but left out of the records
+        (their fields take the empty values, as under a topic filter): for a caller that may not need them
+        decoded (``decode_belief`` decodes a ``/belief`` later, as the step would have)."""
         selected = self._topic_filter(topics)
         if selected is not None:
             selected = selected | frozenset(T.REQUIRED_TOPICS)
+        skip = frozenset(undecoded) - frozenset(T.REQUIRED_TOPICS)
         group: dict[str, RecordedMessage] = {}
         current: int | None = None
         for message in self.messages(selected, start_time=start_time, end_time=end_time, start_step=start_step,
                                      end_step=end_step):
             if message.step != current:
                 if group and current is not None:
-                    yield from self._assembled(current, group)
+                    yield from self._assembled(current, group, skip)
                 group, current = {}, message.step
             group[message.topic] = message
         if group and current is not None:
-            yield from self._assembled(current, group)
+            yield from self._assembled(current, group, skip)
 
-    def _assembled(self, step: int, group: Mapping[str, RecordedMessage]
+    def decode_belief(self, step: int, message: RecordedMessage | None) -> Belief:
+        """A step's ``/belief`` message (None: the step has none) as the step's record holds it, raising what
+        decoding the step raises when it does not decode."""
+        return self._decoding(step, lambda: Belief() if message is None else _belief(message))
+
+    def _assembled(self, step: int, group: Mapping[str, RecordedMessage], skip: frozenset[str] = frozenset()
                    ) -> Iterator[tuple[StepRecord, Mapping[str, RecordedMessage]]]:
         """The step, or nothing when a damaged chunk took part of it (that loss is already in ``problems``)."""
         source = self._load().source
@@ -493,7 +508,8 @@ class EpisodeReader:
             if note not in self._load().problems:
                 self._load().problems.append(note)
             return
-        yield self._assemble(step, group), group
+        decoded = {t: m for t, m in group.items() if t not in skip} if skip else group
+        yield self._assemble(step, decoded), group
 
     def __iter__(self) -> Iterator[StepRecord]:
         return self.steps()
@@ -602,8 +618,11 @@ class EpisodeReader:
         for topic in T.REQUIRED_TOPICS:
             if topic not in group:
                 raise RecordingError(f"{self.path}: step {step} has no {topic} message: the step is incomplete")
+        return self._decoding(step, lambda: self._decode_step(step, group))
+
+    def _decoding(self, step: int, decode: Callable[[], _Decoded]) -> _Decoded:
         try:
-            return self._decode_step(step, group)
+            return decode()
         except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
             if isinstance(exc, RecordingError):
                 raise
@@ -640,7 +659,7 @@ class EpisodeReader:
             step=state.step, time=state.time, observation=observation,
             detections=tuple(Detection.from_dict(d) for d in payload(T.TOPIC_DETECTIONS)["detections"])
             if T.TOPIC_DETECTIONS in group else (),
-            belief=Belief.from_dict(payload(T.TOPIC_BELIEF)["belief"]) if T.TOPIC_BELIEF in group else Belief(),
+            belief=_belief(group[T.TOPIC_BELIEF]) if T.TOPIC_BELIEF in group else Belief(),
             grid=codec.decode_grid(group[T.TOPIC_GRID].data) if T.TOPIC_GRID in group else None,
             plan=PlanRecord.from_dict(payload(T.TOPIC_PLAN)["plan"]) if T.TOPIC_PLAN in group else None,
             action=action, result=result, navigation=self._navigation(group),
@@ -658,6 +677,11 @@ class EpisodeReader:
         return None
 
 
+def _belief(message: RecordedMessage) -> Belief:
+    return Belief.from_dict(codec.load_json(message.data, T.TOPIC_BELIEF)["belief"])
+
+
+_Decoded = TypeVar("_Decoded")
 _FOOTER_SIZE = 1 + 8 + 8 + 8 + 4  # opcode, length, summary_start, summary_offset_start, summary_crc
 
 

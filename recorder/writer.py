@@ -83,6 +83,8 @@ class McapSink:
         self._chunk_start = self._chunk_end = 0  # log times of the open chunk's messages
         self._message_indexes: dict[int, list[tuple[int, int]]] = {}  # channel -> (log time, offset in the chunk)
         self._chunk_indexes: list[ChunkIndex] = []
+        # one context for every chunk (``zstandard.compress`` makes one a call): the same bytes, level 3
+        self._compressor = zstandard.ZstdCompressor(level=3)
         self._metadata_indexes: list[MetadataIndex] = []
         self._statistics = Statistics(attachment_count=0, channel_count=0, channel_message_counts={}, chunk_count=0,
                                       message_count=0, metadata_count=0, message_start_time=0, message_end_time=0,
@@ -182,7 +184,7 @@ class McapSink:
             return
         self._statistics.chunk_count += 1
         data = b"".join(self._chunk)
-        compressed = zstandard.compress(data)
+        compressed = self._compressor.compress(data)
         start = self._stream.tell()
         head = _CHUNK_HEAD.pack(Opcode.CHUNK, 44 + len(compressed), self._chunk_start, self._chunk_end, len(data),
                                 zlib.crc32(data), 4, b"zstd", len(compressed))
@@ -296,7 +298,7 @@ class StepEncoder:
         out.append((T.TOPIC_DEPTH, codec.encode_depth(obs.depth, ns)))
         out.append(_json(T.TOPIC_DETECTIONS, {"step": step, "detections": [d.to_dict() for d in record.detections]}))
         out.append((T.TOPIC_ANNOTATIONS, codec.encode_annotations(record.detections, ns)))
-        out.append(_json(T.TOPIC_BELIEF, {"step": step, "belief": record.belief.to_dict()}))
+        out.append((T.TOPIC_BELIEF, codec.encode_belief(step, record.belief)))
         out.append((T.TOPIC_SCENE_BELIEF, codec.encode_scene_belief(record.belief, ns, self.entities)))
         if record.grid is not None:
             out.append((T.TOPIC_GRID, codec.encode_grid(record.grid, ns)))

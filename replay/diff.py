@@ -129,6 +129,10 @@ class StepDiff:
 
 def diff_beliefs(logged: Belief, replayed: Belief, truth: GroundTruth | None = None, *, step: int | None = None,
                  min_sightings: int = 2, skipped: str | None = None) -> StepDiff:
+    if logged is replayed:  # a faithful replay's (``replay.reanalysis``): nothing differs, one score for both
+        score = None if truth is None else score_belief(logged, truth, min_sightings)
+        return StepDiff(step=replayed.step if step is None else step, skipped=skipped, logged_score=score,
+                        replayed_score=score)
     old, new = logged.probability(), replayed.probability()
     old_ids, new_ids = {o.id for o in logged.objects}, {o.id for o in replayed.objects}
     # Atom.order sorts as the atoms' own comparison does, as plain tuples

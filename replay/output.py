@@ -70,6 +70,7 @@ class ReplayWriter:
         self._sink: McapSink | None = None
         self._index: list[tuple[int, int]] = []
         self._entities = codec.SceneEntities()
+        self._channels: dict[str, int] = {}  # the sink's channel ids by topic, looked up once
 
     @property
     def steps_written(self) -> int:
@@ -129,9 +130,10 @@ class ReplayWriter:
             reason = "the replay ended before finish()" if exc is None else f"{type(exc).__name__}: {exc}"
             self.finish(STATUS_STOPPED, error=reason)
 
-    def write(self, raw: Mapping[str, RecordedMessage], record: StepRecord) -> None:
+    def write(self, raw: Mapping[str, RecordedMessage], record: StepRecord, belief: bytes | None = None) -> None:
         """One step: ``raw`` are the source messages of the step by topic (any topics; those not copied are
-        ignored), ``record`` the re-analysed step whose detections and belief replace the logged ones."""
+        ignored), ``record`` the re-analysed step whose detections and belief replace the logged ones;
+        ``belief``: its ``/belief`` message when already encoded (``codec.encode_belief``)."""
         sink = self._require_open()
         step = record.step
         by_topic = {topic: m for topic, m in raw.items() if m.step == step}
@@ -143,18 +145,23 @@ class ReplayWriter:
             T.TOPIC_DETECTIONS: codec.dump_json({"step": step, "detections": [d.to_dict() for d in record.detections]},
                                                 f"step {step} {T.TOPIC_DETECTIONS}").encode(),
             T.TOPIC_ANNOTATIONS: codec.encode_annotations(record.detections, ns),
-            T.TOPIC_BELIEF: codec.dump_json({"step": step, "belief": record.belief.to_dict()},
-                                            f"step {step} {T.TOPIC_BELIEF}").encode(),
+            T.TOPIC_BELIEF: codec.encode_belief(step, record.belief) if belief is None else belief,
             T.TOPIC_SCENE_BELIEF: codec.encode_scene_belief(record.belief, ns, self._entities),
         }
         for topic in T.STEP_TOPIC_ORDER:
             if topic in new:
-                sink.add(sink.channel(topic, *topic_schema(topic)), ns, new[topic], step)
+                sink.add(self._channel(sink, topic), ns, new[topic], step)
             elif topic in self.topics and topic in by_topic:
                 message = by_topic[topic]
-                sink.add(sink.channel(topic, *topic_schema(topic)), message.log_time, message.data, step)
+                sink.add(self._channel(sink, topic), message.log_time, message.data, step)
         sink.end_step()
         self._index.append((step, ns))
+
+    def _channel(self, sink: McapSink, topic: str) -> int:
+        channel = self._channels.get(topic)
+        if channel is None:  # first use: the sink adds its schema and channel records to the open chunk
+            channel = self._channels[topic] = sink.channel(topic, *topic_schema(topic))
+        return channel
 
     def finish(self, status: str, *, skipped: Sequence[Mapping[str, Any]] = (), error: str | None = None) -> None:
         """The outcome record, the source's result (when complete), the step index, summary and footer."""

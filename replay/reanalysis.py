@@ -33,6 +33,7 @@ from ogamus.core import Belief, ConfigError, PluginConfigError, RecordingError, 
 from ogamus.core.config import config_from_dict
 from ogamus.perception.geometry import GeometryConfig
 from ogamus.perception.pipeline import PerceptionPipeline, PipelineConfig
+from recorder import codec
 from recorder import topics as T
 from recorder.reader import EpisodeReader, RecordedMessage
 from replay.errors import MissingSensorsError, ReplayStepError
@@ -221,6 +222,7 @@ class ReplayedStep:
     record: StepRecord
     failure: StepFailure | None = None
     messages: Mapping[str, RecordedMessage] = dataclasses.field(default_factory=dict)  # the step's raw messages
+    belief_message: bytes | None = None  # ``record.belief`` as its /belief message (``codec.encode_belief``)
 
 
 def describe_exception(exc: BaseException) -> str:
@@ -246,19 +248,30 @@ def replay_steps(
 
 def _run(reader: EpisodeReader, pipeline: PerceptionPipeline, on_error: OnError,
          belief: Belief) -> Iterator[ReplayedStep]:
-    for logged, messages in reader.steps_with_messages():
+    # The logged /belief is decoded only when the replayed belief, encoded as the output will hold it, is not
+    # the very same bytes: the same bytes decode to a belief equal to the replayed one (to_dict and from_dict
+    # round-trip exactly), so that one stands for it. A faithful replay thus never parses the logged belief
+    # (an eighth of a gt + gt step). A logged belief that does not decode raises before the step is yielded,
+    # and before a plug-in's error, as when the reader decoded it with the step.
+    for logged, messages in reader.steps_with_messages(undecoded=(T.TOPIC_BELIEF,)):
+        raw = messages.get(T.TOPIC_BELIEF)
         try:
             perception = pipeline.perceive(logged.observation, belief)
         except Exception as exc:  # a user's plug-in may raise anything; named and re-raised, or recorded
+            logged = dataclasses.replace(logged, belief=reader.decode_belief(logged.step, raw))
             if on_error == "stop":
                 raise ReplayStepError(reader.path, logged.step, describe_exception(exc),
                                       plugins_label(pipeline)) from exc
             yield ReplayedStep(logged, dataclasses.replace(logged, detections=(), belief=belief),
-                               StepFailure(logged.step, describe_exception(exc)), messages)
+                               StepFailure(logged.step, describe_exception(exc)), messages,
+                               codec.encode_belief(logged.step, belief))
             continue
         belief = perception.belief
+        encoded = codec.encode_belief(logged.step, belief)
+        same = raw is not None and raw.data == encoded
+        logged = dataclasses.replace(logged, belief=belief if same else reader.decode_belief(logged.step, raw))
         yield ReplayedStep(logged, dataclasses.replace(logged, detections=perception.detections, belief=belief),
-                           None, messages)
+                           None, messages, encoded)
 
 
 def reanalyze(recording: ReaderLike, pipeline: PerceptionPipeline, *,

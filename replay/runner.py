@@ -132,7 +132,7 @@ def replay_recording(source: str | Path, output: str | Path, options: ReplayOpti
         try:
             for replayed in replay_steps(reader, pipeline, on_error=options.on_error):
                 step = replayed.record.step
-                writer.write(replayed.messages, replayed.record)
+                writer.write(replayed.messages, replayed.record, replayed.belief_message)
                 failure = replayed.failure
                 if failure is not None:
                     skipped.append(failure.to_dict())

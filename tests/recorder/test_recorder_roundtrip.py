@@ -273,13 +273,15 @@ def test_our_chunk_parser_gives_the_messages_mcaps_gives(recording: Path) -> Non
             stream.seek(index.chunk_start_offset + 1 + 8)
             chunks.append(Chunk.read(ReadDataStream(stream)))
     assert len(chunks) > 2
+    import zstandard
+
+    shared = zstandard.ZstdDecompressor()  # what a reader's pass reuses from chunk to chunk
     for chunk in chunks:
         theirs = [r for r in breakup_chunk(chunk, validate_crc=True) if isinstance(r, Message)]
-        assert chunk_messages(chunk) == theirs
+        assert chunk_messages(chunk) == chunk_messages(chunk, shared) == theirs
     chunk = chunks[1]
     with pytest.raises(CRCValidationError):
-        chunk_messages(dataclasses.replace(chunk, uncompressed_crc=chunk.uncompressed_crc ^ 1))
-    import zstandard
+        chunk_messages(dataclasses.replace(chunk, uncompressed_crc=chunk.uncompressed_crc ^ 1), shared)
 
     raw = zstandard.decompress(chunk.data, chunk.uncompressed_size)
     torn = dataclasses.replace(chunk, compression="", data=raw[:-3], uncompressed_crc=0)

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from ogamus.belief.predictors import GroundTruthPredictor
 from ogamus.core import Atom, Belief, GroundTruth, GTObject, ObjectBelief, Observation
+from recorder.reader import EpisodeReader
 from replay.diff import ALL, EpisodeDiff, diff_beliefs, score_belief
 from replay.runner import ReplayOptions, replay_recording
 
@@ -109,3 +110,13 @@ def test_episode_diff_round_trips_through_json(gt_recording: Path, tmp_path: Pat
     assert diff is not None
     again = EpisodeDiff.from_dict(json.loads(json.dumps(diff.to_dict())))
     assert again.to_dict() == diff.to_dict()
+
+
+def test_a_belief_diffed_with_itself_is_what_an_equal_copy_gives(gt_recording: Path) -> None:
+    """``diff_beliefs(b, b)`` (a faithful replay's) takes a short way: the same step diff as an equal copy's."""
+    for record in EpisodeReader(gt_recording).steps():
+        copy = Belief.from_dict(record.belief.to_dict())
+        truth = record.observation.ground_truth
+        for gt in (truth, None):
+            assert diff_beliefs(record.belief, record.belief, gt, skipped="x") == \
+                diff_beliefs(copy, record.belief, gt, skipped="x")

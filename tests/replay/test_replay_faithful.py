@@ -7,12 +7,13 @@ from pathlib import Path
 import pytest
 from replay_fixtures import NOISY_ARGS, STEPS
 
-from ogamus.core import StepRecord
+from ogamus.core import RecordingError, StepRecord
 from recorder import topics as T
 from recorder.reader import EpisodeReader
 from replay.output import METADATA_REPLAY, replay_metadata
 from replay.reanalysis import pipeline_from_recording, reanalyze, replay_steps
-from replay.runner import ReplayOptions, replay_recording
+from replay.runner import ReplayOptions, finished_replay, replay_recording
+from replay.testing import record_live
 
 
 @pytest.mark.parametrize("fixture", ["gt_live", "noisy_live"])
@@ -90,3 +91,40 @@ def test_a_truncated_recording_replays_its_intact_prefix(gt_recording: Path, tmp
     assert 0 < len(kept) < STEPS and outcome.steps_written == len(kept)
     assert outcome.problems and "no footer" in outcome.problems[0]
     assert outcome.diff is not None and outcome.diff.totals["identical_steps"] == len(kept)
+
+
+@pytest.mark.parametrize(("fixture", "predictor"), [("gt_live", None), ("gt_live", "geometric"), ("noisy_live", None),
+                                                    ("noisy_live", "gt")])
+def test_the_logged_belief_a_replay_compares_is_the_recorded_one(fixture: str, predictor: str | None,
+                                                                  request: pytest.FixtureRequest,
+                                                                  tmp_path: Path) -> None:
+    """A replay decodes the logged /belief only where the replayed one encodes to other bytes; its diff is the
+    one computed from both files decoded whole (``finished_replay``), faithful or not."""
+    path, _ = request.getfixturevalue(fixture)
+    options = ReplayOptions(predictor=predictor)
+    reader = EpisodeReader(path)
+    steps = list(replay_steps(reader, options.pipeline(reader)))
+    assert [s.logged.belief.to_dict() for s in steps] == [r.belief.to_dict() for r in EpisodeReader(path).steps()]
+    assert all(s.belief_message == s.messages[T.TOPIC_BELIEF].data for s in steps) == (predictor is None)
+    outcome = replay_recording(path, tmp_path / "out.mcap", options)
+    again = finished_replay(path, tmp_path / "out.mcap", options)
+    assert outcome.diff is not None and again is not None and again.diff is not None
+    assert outcome.diff.to_dict() == again.diff.to_dict()
+
+
+def test_a_logged_belief_that_does_not_decode_stops_the_replay_as_before(tmp_path: Path,
+                                                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    from recorder import codec
+
+    encode = codec.encode_belief
+    monkeypatch.setattr(codec, "encode_belief", lambda step, belief: b'{"step":3}' if step == 3 else
+                        encode(step, belief))
+    path = tmp_path / "bad.mcap"
+    record_live(path, "gt", "gt", steps=6, seed=1)
+    monkeypatch.undo()
+    with pytest.raises(RecordingError, match=r"step 3 does not decode \(KeyError") as read:
+        list(EpisodeReader(path).steps())
+    with pytest.raises(RecordingError) as replayed:
+        replay_recording(path, tmp_path / "out.mcap")
+    assert str(replayed.value) == str(read.value)
+    assert [r.step for r in EpisodeReader(tmp_path / "out.mcap").steps()] == [0, 1, 2]
