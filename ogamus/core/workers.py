@@ -157,12 +157,15 @@ class LocalPool:
         self.fork = fork
 
     def start_method(self) -> str:
-        """``fork`` when asked for, offered by the platform, and this process runs no other Python thread (a
-        thread's locks would stay held in the child: a progress bar's monitor, a viewer's logger); else ``spawn``."""
+        """``fork`` when asked for, offered by the platform, this process runs no other Python thread (a
+        thread's locks would stay held in the child: a progress bar's monitor, a viewer's logger) and has not
+        imported torch (an OpenMP thread team made before a fork hangs the child's first parallel region:
+        a replay with learned plug-ins loads them here to check them); else ``spawn``."""
         import multiprocessing
         import threading
 
-        if self.fork and "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1:
+        if (self.fork and "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
+                and "torch" not in sys.modules):
             return "fork"
         return "spawn"
 

@@ -5,7 +5,9 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
+import sys
 import threading
+import types
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -115,7 +117,8 @@ class WhereAmI:
 
 
 @pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods(), reason="no fork on this platform")
-def test_a_forking_pool_forks_only_from_a_single_threaded_process() -> None:
+def test_a_forking_pool_forks_only_from_a_single_threaded_process(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delitem(sys.modules, "torch", raising=False)  # other tests in this process may have imported it
     pool = LocalPool(2, fork=True)
     assert pool.start_method() == "fork"
     assert isinstance(replaying := make_backend(2, fork=True), LocalPool) and replaying.fork
@@ -130,3 +133,8 @@ def test_a_forking_pool_forks_only_from_a_single_threaded_process() -> None:
     finally:
         stop.set()
         other.join()
+
+
+def test_a_forking_pool_spawns_once_torch_is_imported(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "torch", types.ModuleType("torch"))
+    assert LocalPool(2, fork=True).start_method() == "spawn"
