@@ -107,14 +107,14 @@ def box_crop(rgb: NDArray[np.uint8], box: Box) -> NDArray[np.uint8]:
     return np.ascontiguousarray(crop_resize(rgb, region, BOX_CROP_SIZE).transpose(2, 0, 1))
 
 
-def box_crops(rgb: NDArray[np.uint8], boxes: list[Box]) -> NDArray[np.uint8]:
-    """``box_crop`` of many boxes of one frame, N x ``BOX_CROP_SIZE`` x ``BOX_CROP_SIZE`` x 3 (each crop's
-    pixels as ``box_crop``'s, channels last: the layout the box classifier runs in), from one gather."""
-    h, w = rgb.shape[:2]
-    regions = np.asarray([expand_box(b, CROP_MARGIN, w, h) for b in boxes], dtype=np.int64).reshape(-1, 4)
+def box_crop_pixels(boxes: list[Box], width: int, height: int) -> NDArray[np.int64]:
+    """The pixels of ``box_crop`` of many boxes of a ``width`` x ``height`` frame, as flat indices (row times
+    ``width`` plus column), N x ``BOX_CROP_SIZE`` x ``BOX_CROP_SIZE``: one gather reads every crop, channels last
+    (the layout the box classifier runs in), from the frame's H*W x 3 rows."""
+    regions = np.asarray([expand_box(b, CROP_MARGIN, width, height) for b in boxes], dtype=np.int64).reshape(-1, 4)
     rows = _resize_indices_many(regions[:, 1], regions[:, 3], BOX_CROP_SIZE)
     cols = _resize_indices_many(regions[:, 0], regions[:, 2], BOX_CROP_SIZE)
-    return rgb[rows[:, :, None], cols[:, None, :]]
+    return rows[:, :, None] * width + cols[:, None, :]
 
 
 def box_features(depth: NDArray[np.float32], box: Box, intrinsics: Intrinsics, pose: Pose) -> NDArray[np.float32]:
@@ -142,11 +142,20 @@ def box_features_many(depth: NDArray[np.float32], boxes: list[Box], intrinsics: 
     across = np.broadcast_to((np.arange(depth.shape[1]) + 0.5 - intrinsics.cx) / intrinsics.fx, depth.shape)
     down = np.broadcast_to(((np.arange(depth.shape[0]) + 0.5 - intrinsics.cy) / intrinsics.fy)[:, None], depth.shape)
     depth_sorted, grid_x, grid_y, grid_d = [], [], [], []
+    # a simulator frame has depth everywhere but where nothing lies within the far plane (1 in 450 frames): each
+    # box's valid pixels are then all of them, read without the masks
+    everywhere = bool((depth > 0).all())
     for x0, y0, x1, y1 in boxes:
         values = depth[y0:y1, x0:x1]
+        if everywhere:
+            depth_sorted.append(np.sort(values, axis=None))
+            grid_x.append(across[y0:y1:2, x0:x1:2].ravel())  # _box_points' pixels: every 2nd row and column
+            grid_y.append(down[y0:y1:2, x0:x1:2].ravel())
+            grid_d.append(values[::2, ::2].ravel())
+            continue
         valid = values > 0
         depth_sorted.append(np.sort(values[valid]))
-        keep = valid[::2, ::2]  # _box_points' pixels: every 2nd row and column
+        keep = valid[::2, ::2]
         grid_x.append(across[y0:y1:2, x0:x1:2][keep])
         grid_y.append(down[y0:y1:2, x0:x1:2][keep])
         grid_d.append(values[::2, ::2][keep])
@@ -154,10 +163,10 @@ def box_features_many(depth: NDArray[np.float32], boxes: list[Box], intrinsics: 
     depth_q = _sorted_quantiles(np.concatenate(depth_sorted)[None], depth_counts, (10.0, 50.0, 90.0))
     d10, d50, d90 = depth_q[:, :, 0].T / DEPTH_SCALE
     d = np.concatenate(grid_d).astype(np.float64)
-    cam = np.stack([np.concatenate(grid_x) * d, np.concatenate(grid_y) * d, d], axis=1)
-    rel = cam @ pose.rotation().T
+    # 3 x N, the camera-frame points turned to map axes: each box's x, y and z a contiguous run, sorted in
+    # place below (_box_points' N x 3 product, the same sums; transposing an N x 3 one costs 10 times more)
+    by_axis = pose.rotation() @ np.stack([np.concatenate(grid_x) * d, np.concatenate(grid_y) * d, d])
     counts = np.asarray([len(g) for g in grid_d])
-    by_axis = np.ascontiguousarray(rel.T)  # each box's x, y and z sorted in place, each a contiguous run
     for end, count in zip(np.cumsum(counts).tolist(), counts.tolist(), strict=True):
         by_axis[:, end - count:end].sort(axis=1)
     rel_q = _sorted_quantiles(by_axis, counts, (10.0, 50.0, 90.0))

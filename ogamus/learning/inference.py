@@ -37,9 +37,10 @@ from ogamus.core.errors import ConfigError
 from ogamus.core.types import Atom, Belief, Detection, ObjectBelief, Observation
 from ogamus.learning.checkpoints import ModelClasses
 from ogamus.learning.features import (
+    BOX_CROP_SIZE,
     RELATION_ITEMS,
     FrameBoxes,
-    box_crops,
+    box_crop_pixels,
     box_features_many,
     open_crop,
     open_features,
@@ -194,13 +195,15 @@ class LearnedDetector:
     @torch.no_grad()
     def detect(self, observation: Observation) -> list[Detection]:
         h, w = observation.rgb.shape[:2]
-        image = observation.rgb
+        # H x W x 3 in [0, 1]: the first stage's input is read from it, and the second stage's crops
+        frame = torch.from_numpy(observation.rgb).float() / 255.0
+        image = frame
         if (h, w) != (DETECTOR_INPUT, DETECTOR_INPUT):
             rows = np.clip(((np.arange(DETECTOR_INPUT) + 0.5) * h / DETECTOR_INPUT).astype(int), 0, h - 1)
             cols = np.clip(((np.arange(DETECTOR_INPUT) + 0.5) * w / DETECTOR_INPUT).astype(int), 0, w - 1)
-            image = image[rows[:, None], cols[None, :]]
+            image = frame[torch.from_numpy(rows)[:, None], torch.from_numpy(cols)[None, :]]
         # 1 x H x W x 3 seen as 1 x 3 x H x W is already channels last, the layout the network runs in
-        x = torch.from_numpy(np.ascontiguousarray(image)[None]).permute(0, 3, 1, 2).float() / 255.0
+        x = image[None].permute(0, 3, 1, 2)
         floor = self.score_threshold if self.second is None else self.second.floor
         decoded = detect_batch(self.model, x, floor, self.max_detections, self.nms_iou, self.half_scale_min_side)[0]
         sx, sy = w / DETECTOR_INPUT, h / DETECTOR_INPUT
@@ -208,13 +211,16 @@ class LearnedDetector:
                                for cls, score, (x0, y0, x1, y1) in decoded]
         names = self.classes
         if self.second is not None and boxes:
-            boxes = [b for b in self._reclassified(observation, boxes, self.second) if b[1] >= self.score_threshold]
+            boxes = [b for b in self._reclassified(observation, frame, boxes, self.second)
+                     if b[1] >= self.score_threshold]
             names = self.second.classes
         found = [Detection(names.name(cls), float(min(1.0, max(0.0, score))), (int(x0), int(y0), int(x1), int(y1)))
                  for cls, score, (x0, y0, x1, y1) in boxes]
         return sorted(found, key=detection_sort_key)
 
-    def _reclassified(self, observation: Observation, boxes: list[Scored], second: SecondStage) -> list[Scored]:
+    def _reclassified(self, observation: Observation, frame: torch.Tensor, boxes: list[Scored],
+                      second: SecondStage) -> list[Scored]:
+        """``boxes`` re-classified on their crops of ``frame`` (``observation.rgb`` in [0, 1]) and box features."""
         pixels = [(int(x0), int(y0), int(x1), int(y1)) for _, _, (x0, y0, x1, y1) in boxes]
         # the classifier reads a box's crop and features, not its first-stage class, and the box size comes from
         # one map for every class: the peaks of several classes at one place are one box, classified once
@@ -227,8 +233,11 @@ class LearnedDetector:
             where = {b: i for i, b in enumerate(batch)}
             rows = [where[b] for b in pixels]
             batch += batch[:1] * (SAME_ROWS_BATCH - len(batch))
-        # channels last, as the crops are gathered
-        crops = torch.from_numpy(box_crops(observation.rgb, batch)).permute(0, 3, 1, 2).float() / 255.0
+        h, w = frame.shape[:2]
+        # N x 32 x 32 x 3 rows of the frame seen as N x 3 x 32 x 32: channels last, as the classifier runs
+        where_pixels = torch.from_numpy(box_crop_pixels(batch, w, h).reshape(-1))
+        crops = frame.reshape(-1, 3).index_select(0, where_pixels).reshape(len(batch), BOX_CROP_SIZE, BOX_CROP_SIZE,
+                                                                           3).permute(0, 3, 1, 2)
         features = torch.from_numpy(box_features_many(observation.depth, batch, observation.intrinsics,
                                                       observation.pose))
         probabilities = torch.softmax(second.model(crops, features)[rows], dim=1)

@@ -9,16 +9,17 @@ rebuilds exactly the trained shape.
 from __future__ import annotations
 
 import copy
+import math
 from typing import Any, cast
 
 import numpy as np
 import torch
+from numpy.typing import NDArray
 from torch import nn
 from torch.nn import functional as F
 
 from ogamus.learning.features import BOX_FEATURES, CROP_CHANNELS, OPEN_FEATURES, RELATION_FEATURES
 from ogamus.learning.features import DETECTOR_INPUT as DETECTOR_INPUT
-from ogamus.perception.boxes import box_iou
 
 DETECTOR_STRIDE = 4
 # of two boxes of one class overlapping more than this, the lower-scoring goes: two heatmap peaks on one
@@ -139,21 +140,36 @@ def build(kind: str, arch: dict[str, Any]) -> nn.Module:
     return MODELS[kind](**arch)
 
 
+class ConvReLU(nn.Module):
+    """A ``_conv`` block made ready for inference: its convolution with the batch norm folded in, then the ReLU,
+    as two torch calls, without the Python dispatch of the block's three modules (31 blocks a frame in the
+    detector's two stages, about 0.4 ms); the same operations, so the same outputs."""
+
+    def __init__(self, conv: nn.Conv2d) -> None:
+        super().__init__()
+        self.weight, self.bias = conv.weight, conv.bias
+        self.stride, self.padding = conv.stride, conv.padding
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.relu_(torch.conv2d(x, self.weight, self.bias, self.stride, self.padding))
+
+
 def for_inference(model: nn.Module) -> nn.Module:
-    """A copy of ``model`` to run, not to train: each convolution's batch norm folded into its weights and
-    the weights in channels-last order, about twice as fast on one CPU thread; the outputs equal the
-    model's up to float rounding (feed it ``channels_last`` inputs)."""
+    """A copy of ``model`` to run, not to train: each ``_conv`` block's batch norm folded into its convolution
+    (``ConvReLU``) and the weights in channels-last order, about twice as fast on one CPU thread; the outputs
+    equal the model's up to float rounding (feed it ``channels_last`` inputs)."""
     from torch.nn.utils.fusion import fuse_conv_bn_eval
 
     ready = copy.deepcopy(model).eval()
-    for module in ready.modules():
-        if not isinstance(module, nn.Sequential):
-            continue
-        for i in range(len(module) - 1):
-            conv, norm = module[i], module[i + 1]
-            if isinstance(conv, nn.Conv2d) and isinstance(norm, nn.BatchNorm2d):
-                module[i] = fuse_conv_bn_eval(conv, norm)
-                module[i + 1] = nn.Identity()
+    for parent in list(ready.modules()):
+        for name, block in list(parent.named_children()):
+            if not (isinstance(block, nn.Sequential) and len(block) == 3):
+                continue
+            conv, norm, relu = block
+            if (isinstance(conv, nn.Conv2d) and isinstance(norm, nn.BatchNorm2d) and isinstance(relu, nn.ReLU)
+                    and conv.groups == 1 and conv.dilation == (1, 1) and conv.padding_mode == "zeros"
+                    and not isinstance(conv.padding, str)):  # what ConvReLU's call assumes: _conv's
+                setattr(parent, name, ConvReLU(fuse_conv_bn_eval(conv, norm)))
     return ready.to(memory_format=torch.channels_last)  # type: ignore[call-overload,no-any-return]
 
 
@@ -213,15 +229,45 @@ def half_size(images: torch.Tensor) -> torch.Tensor:
 
 
 def same_class_suppressed(boxes: list[Scored], nms_iou: float) -> list[Scored]:
-    """By decreasing score (stable), each box unless one of its class kept already overlaps it by IoU > ``nms_iou``."""
+    """By decreasing score (stable), each box unless one of its class kept already overlaps it by IoU > ``nms_iou``
+    (``box_iou``'s arithmetic, written out: this runs four times a frame on up to 100 boxes)."""
     kept: list[Scored] = []
-    kept_of_class: dict[int, list[tuple[float, float, float, float]]] = {}  # a box is only compared within its class
+    # a box is only compared within its class: per class, the kept boxes with their areas
+    kept_of_class: dict[int, list[tuple[float, float, float, float, float]]] = {}
     for cls, score, found in sorted(boxes, key=lambda d: -d[1]):
+        x0, y0, x1, y1 = found
+        area = max(0, x1 - x0) * max(0, y1 - y0)
         others = kept_of_class.setdefault(cls, [])
-        if all(box_iou(found, other) <= nms_iou for other in others):
-            others.append(found)
+        for a0, b0, a1, b1, other_area in others:
+            inter = max(0, min(x1, a1) - max(x0, a0)) * max(0, min(y1, b1) - max(y0, b0))
+            union = area + other_area - inter
+            if not (inter / union if union > 0 else 0.0) <= nms_iou:
+                break
+        else:
+            others.append((x0, y0, x1, y1, area))
             kept.append((cls, score, found))
     return kept
+
+
+# the candidates' logits lie above the threshold's logit less this (in score), far more than the scores' float
+# error: every score at least the threshold is among them, and only theirs are computed
+_CANDIDATE_MARGIN = 1e-5
+# torch's sigmoid scores the last values of a run that do not fill its vector step (2 x 8 floats with AVX2,
+# 2 x 16 with AVX-512) on a scalar path, 1 value in 25 different in the last bit: the candidates are scored in
+# a run a multiple of this long, all on the vector path, as every value of the shipped detector's maps is
+# (85 x 56 x 56 and 85 x 28 x 28, multiples of the step)
+_SIGMOID_RUN = 64
+
+
+def map_scores(logits: NDArray[np.float32], score_threshold: float) -> tuple[NDArray[np.int64], NDArray[np.float32]]:
+    """Of a flat array of heatmap logits, the positions whose score (``torch.sigmoid``'s) may reach
+    ``score_threshold`` and those scores, computed for these few hundred instead of the 266 k of a map."""
+    low = score_threshold - _CANDIDATE_MARGIN  # the threshold is a share in [0, 1]
+    floor = math.log(low / (1.0 - low)) if low > 0.0 else -math.inf
+    index = np.flatnonzero(logits >= floor)
+    padded = np.zeros(-(-len(index) // _SIGMOID_RUN) * _SIGMOID_RUN, dtype=np.float32)
+    padded[:len(index)] = logits[index]
+    return index, torch.sigmoid(torch.from_numpy(padded)).numpy()[:len(index)]
 
 
 def decode_detections(heatmap: torch.Tensor, box: torch.Tensor, score_threshold: float, max_detections: int,
@@ -231,16 +277,21 @@ def decode_detections(heatmap: torch.Tensor, box: torch.Tensor, score_threshold:
     scores (one object) that is at least ``score_threshold`` is a box, the ``max_detections`` best of them
     decoded. Of same-class boxes overlapping by IoU above ``nms_iou`` only the best stays (1.0: none is dropped)."""
     # H x W x C: the network's channels-last output as it lies in memory, a view
-    scores = torch.sigmoid(heatmap).permute(1, 2, 0).detach().numpy()
-    h, w, c = scores.shape
+    logits = heatmap.permute(1, 2, 0).detach().numpy()
+    h, w, c = logits.shape
+    flat = logits.reshape(-1)
+    index, value = map_scores(flat, score_threshold)
+    # every score not computed lies below the threshold, so below any score kept: -inf compares as it would
+    scores = np.full(h * w * c, -np.inf, dtype=np.float32)
+    scores[index] = value
+    scores = scores.reshape(h, w, c)
     # numpy compares float32 scores with the threshold rounded to float32, which may lie above it: one float32
     # step lower keeps every score the exact test below keeps; only these few are then checked for a peak
     low = np.nextafter(np.float32(score_threshold), np.float32(-np.inf))
-    flat = scores.reshape(-1)
-    index = np.flatnonzero(flat >= low)
+    above = value >= low
+    index, value = index[above], value[above]
     row, rest = np.divmod(index, w * c)
     col, cls = np.divmod(rest, c)
-    value = flat[index]
     peak = np.ones(len(index), dtype=bool)
     # a neighbour off the edge is moved back onto the window: as max_pool2d's padding, never larger
     rows = (np.maximum(row - 1, 0), row, np.minimum(row + 1, h - 1))
@@ -248,17 +299,16 @@ def decode_detections(heatmap: torch.Tensor, box: torch.Tensor, score_threshold:
     for dr, dc in ((0, 0), (0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1), (2, 2)):
         peak &= value >= scores[rows[dr], cols[dc], cls]
     best = np.flatnonzero(peak)[np.argsort(-value[peak], kind="stable")[:max_detections]]
-    sizes = box.permute(1, 2, 0).detach().numpy()[row[best], col[best]]
-    out: list[Scored] = []
-    for v, k, r, q, (log_w, log_h, dx, dy) in zip(value[best].tolist(), cls[best].tolist(), row[best].tolist(),
-                                                   col[best].tolist(), sizes.tolist(), strict=True):
-        if v < score_threshold:
-            continue
-        cx, cy = (q + dx) * DETECTOR_STRIDE, (r + dy) * DETECTOR_STRIDE
-        bw, bh = _exp(log_w) * DETECTOR_STRIDE, _exp(log_h) * DETECTOR_STRIDE
-        half_w, half_h = bw / 2, bh / 2
-        out.append((k, v, ((cx - half_w) * scale_x, (cy - half_h) * scale_y,
-                           (cx + half_w) * scale_x, (cy + half_h) * scale_y)))
+    best = best[value[best].astype(np.float64) >= score_threshold]  # the exact test, in float64
+    log_w, log_h, dx, dy = box.permute(1, 2, 0).detach().numpy()[row[best], col[best]].astype(np.float64).T
+    # the python floats' arithmetic in float64, and math.exp's exponential (numpy's may differ in the last bit)
+    cx, cy = (col[best] + dx) * DETECTOR_STRIDE, (row[best] + dy) * DETECTOR_STRIDE
+    half_w = np.asarray([_exp(v) for v in log_w.tolist()]) * DETECTOR_STRIDE / 2
+    half_h = np.asarray([_exp(v) for v in log_h.tolist()]) * DETECTOR_STRIDE / 2
+    corners = np.stack([(cx - half_w) * scale_x, (cy - half_h) * scale_y, (cx + half_w) * scale_x,
+                        (cy + half_h) * scale_y], axis=1).tolist()
+    out: list[Scored] = [(k, v, (x0, y0, x1, y1)) for k, v, (x0, y0, x1, y1)
+                         in zip(cls[best].tolist(), value[best].tolist(), corners, strict=True)]
     return same_class_suppressed(out, nms_iou)
 
 
@@ -279,6 +329,4 @@ def second_stage(scores: torch.Tensor, probabilities: torch.Tensor, alpha: float
 
 
 def _exp(v: float) -> float:
-    import math
-
     return math.exp(min(v, 6.0))

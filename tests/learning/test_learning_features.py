@@ -41,18 +41,38 @@ def test_a_frames_box_features_are_computed_once_and_equal_fresh_ones() -> None:
 
 
 def test_many_crops_at_once_are_each_boxs_crop() -> None:
-    from ogamus.learning.features import box_crop, box_crops
+    from ogamus.learning.features import box_crop, box_crop_pixels
 
     rng = np.random.default_rng(7)
-    rgb = rng.integers(0, 256, (224, 224, 3), dtype=np.uint8)
-    boxes = [(0, 0, 224, 224), (0, 0, 1, 1), (223, 223, 224, 224), (10, 200, 12, 224), (100, 3, 180, 9)]
-    for _ in range(30):
-        x0, y0 = (int(v) for v in rng.integers(0, 222, 2))
-        boxes.append((x0, y0, int(min(224, x0 + rng.integers(1, 120))), int(min(224, y0 + rng.integers(1, 120)))))
-    crops = box_crops(rgb, boxes)
-    assert crops.dtype == np.uint8 and crops.shape == (len(boxes), 32, 32, 3)
-    assert np.array_equal(crops.transpose(0, 3, 1, 2), np.stack([box_crop(rgb, b) for b in boxes]))
-    assert box_crops(rgb, []).shape == (0, 32, 32, 3)
+    for h, w in ((224, 224), (180, 300)):  # not square: a row is ``w`` pixels long
+        rgb = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
+        boxes = [(0, 0, w, h), (0, 0, 1, 1), (w - 1, h - 1, w, h), (10, h - 24, 12, h), (100, 3, 180, 9)]
+        for _ in range(30):
+            x0, y0 = int(rng.integers(0, w - 2)), int(rng.integers(0, h - 2))
+            boxes.append((x0, y0, int(min(w, x0 + rng.integers(1, 120))), int(min(h, y0 + rng.integers(1, 120)))))
+        pixels = box_crop_pixels(boxes, w, h)
+        assert pixels.shape == (len(boxes), 32, 32)
+        crops = rgb.reshape(-1, 3)[pixels]
+        assert np.array_equal(crops.transpose(0, 3, 1, 2), np.stack([box_crop(rgb, b) for b in boxes]))
+        assert box_crop_pixels([], w, h).shape == (0, 32, 32)
+
+
+def test_a_frame_with_depth_everywhere_gives_the_features_the_masked_pixels_give() -> None:
+    """Without a pixel of zero depth every box's pixels are read whole, without masks: the same numbers."""
+    rng = np.random.default_rng(5)
+    observation = contract_observations()[0]
+    h, w = observation.depth.shape
+    depth = rng.uniform(0.3, 6.0, (h, w)).astype(np.float32)
+    masked = depth.copy()
+    masked[h - 1, w - 1] = 0.0  # one pixel without depth, outside every box below: the masked way
+    boxes = [(0, 0, w - 1, h - 1), (5, 5, 6, 6), (3, 4, 50, 61), (7, 8, 9, 30)]
+    for _ in range(25):
+        x0, y0 = (int(v) for v in rng.integers(0, min(w, h) - 3, 2))
+        boxes.append((x0, y0, int(min(w - 1, x0 + rng.integers(1, 90))), int(min(h - 1, y0 + rng.integers(1, 90)))))
+    whole = box_features_many(depth, boxes, observation.intrinsics, observation.pose)
+    assert np.array_equal(whole, box_features_many(masked, boxes, observation.intrinsics, observation.pose))
+    one = np.stack([box_features(depth, b, observation.intrinsics, observation.pose) for b in boxes])
+    np.testing.assert_allclose(whole, one, rtol=1e-6, atol=1e-7)
 
 
 def test_a_boxs_features_do_not_depend_on_the_other_boxes() -> None:

@@ -382,3 +382,42 @@ def test_a_model_made_ready_for_inference_answers_as_the_model(kind: str) -> Non
             pairs = [(model(crops, geometry), ready(crops.to(memory_format=fast), geometry))]
     for want, got in pairs:
         assert got.shape == want.shape and torch.allclose(got, want, atol=1e-4, rtol=1e-4)
+
+
+@pytest.mark.parametrize("kind", ["open", "detector", "classifier"])
+def test_a_ready_models_blocks_run_as_the_folded_modules_bit_for_bit(kind: str) -> None:
+    """Each ``ConvReLU`` makes the calls its folded convolution and ReLU modules would, to the last bit."""
+    import copy
+
+    from torch.nn.utils.fusion import fuse_conv_bn_eval
+
+    from ogamus.learning.models import ConvReLU, build, for_inference
+
+    torch.manual_seed(2)
+    model = build(kind, {"num_classes": 5, "width": 4}).eval()
+    for module in model.modules():
+        if isinstance(module, torch.nn.BatchNorm2d):
+            module.running_var.uniform_(0.5, 2.0)
+            module.bias.data.uniform_(-0.2, 0.2)
+    modules = copy.deepcopy(model)
+    for block in modules.modules():  # the fold as modules: convolution, identity, ReLU
+        if isinstance(block, torch.nn.Sequential) and len(block) == 3 and isinstance(block[1], torch.nn.BatchNorm2d):
+            block[0], block[1] = fuse_conv_bn_eval(block[0], block[1]), torch.nn.Identity()
+    modules = modules.to(memory_format=torch.channels_last)
+    ready = for_inference(model)
+    assert any(isinstance(m, ConvReLU) for m in ready.modules())
+    fast = torch.channels_last
+    with torch.no_grad():
+        if kind == "open":
+            crops = torch.rand(3, model.body[0][0].in_channels, 64, 64).to(memory_format=fast)
+            inputs: tuple[torch.Tensor, ...] = (crops, torch.rand(3, model.geometry[0].in_features),
+                                                torch.tensor([0, 2, 4]))
+        elif kind == "detector":
+            inputs = (torch.rand(1, 3, 224, 224).to(memory_format=fast),)
+        else:
+            inputs = (torch.rand(6, 3, 32, 32).to(memory_format=fast), torch.rand(6, model.geometry[0].in_features))
+        want, got = modules(*inputs), ready(*inputs)
+    if kind != "detector":
+        want, got = (want,), (got,)
+    for a, b in zip(want, got, strict=True):
+        assert torch.equal(a, b)
