@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -101,19 +102,40 @@ def pixel_rays(intrinsics: Intrinsics, us: NDArray[np.int_], vs: NDArray[np.int_
 
 
 def patch_points(intrinsics: Intrinsics, x0: int, y0: int, vs: NDArray[np.int_], us: NDArray[np.int_],
-                 depth: NDArray[np.float64]) -> NDArray[np.float64]:
+                 depth: NDArray[np.float64], span: tuple[int, int] | None = None) -> NDArray[np.float64]:
     """Camera-frame points of the pixels ``(x0 + us, y0 + vs)`` at ``depth``: ``pixel_rays(...) * depth`` bit
-    for bit, with the rays' x and y computed once per column and row the pixels span (a box's thousands of
-    pixels share a few dozen of each)."""
+    for bit, with the rays' x and y computed once per column and row (a box's thousands of pixels share a few
+    dozen of each). ``span``: the patch's (columns, rows) when the caller knows them, so that ``us`` and
+    ``vs`` need not be scanned for their extent."""
     points = np.empty((depth.size, 3))
     if depth.size == 0:
         return points
-    columns = (np.arange(x0, x0 + int(us.max()) + 1).astype(np.float64) + 0.5 - intrinsics.cx) / intrinsics.fx
-    rows = (np.arange(y0, y0 + int(vs.max()) + 1).astype(np.float64) + 0.5 - intrinsics.cy) / intrinsics.fy
-    np.multiply(columns[us], depth, out=points[:, 0])
-    np.multiply(rows[vs], depth, out=points[:, 1])
+    columns, rows = (int(us.max()) + 1, int(vs.max()) + 1) if span is None else span
+    np.multiply(_ray_factors(intrinsics, x0, columns, across=True).take(us), depth, out=points[:, 0])
+    np.multiply(_ray_factors(intrinsics, y0, rows, across=False).take(vs), depth, out=points[:, 1])
     points[:, 2] = depth
     return points
+
+
+def _ray_factors(intrinsics: Intrinsics, start: int, count: int, *, across: bool) -> NDArray[np.float64]:
+    """``(c + 0.5 - cx) / fx`` for the columns ``start .. start + count - 1`` (``across``), else the rows'
+    ``(r + 0.5 - cy) / fy``: a slice of the image's, computed once per intrinsics, or computed here for
+    pixels beyond the image (the same arithmetic per element, so the same values)."""
+    size = intrinsics.width if across else intrinsics.height
+    if start >= 0 and start + count <= size:
+        return _image_ray_factors(intrinsics)[0 if across else 1][start:start + count]
+    centre, focal = (intrinsics.cx, intrinsics.fx) if across else (intrinsics.cy, intrinsics.fy)
+    factors: NDArray[np.float64] = (np.arange(start, start + count).astype(np.float64) + 0.5 - centre) / focal
+    return factors
+
+
+@functools.lru_cache(maxsize=64)
+def _image_ray_factors(intrinsics: Intrinsics) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    across = (np.arange(intrinsics.width).astype(np.float64) + 0.5 - intrinsics.cx) / intrinsics.fx
+    down = (np.arange(intrinsics.height).astype(np.float64) + 0.5 - intrinsics.cy) / intrinsics.fy
+    across.flags.writeable = False  # shared by every caller
+    down.flags.writeable = False
+    return across, down
 
 
 def camera_to_map(points: NDArray[np.float64], pose: Pose) -> NDArray[np.float64]:

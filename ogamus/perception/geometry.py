@@ -14,6 +14,7 @@ camera-frame point is ``depth * ((u + 0.5 - cx) / fx, (v + 0.5 - cy) / fy, 1)``.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -95,10 +96,18 @@ def back_project_box(
     if x1 <= x0 or y1 <= y0:
         return np.zeros((0, 3)), np.zeros(0)
     patch = depth[y0:y1, x0:x1].astype(np.float64)
-    valid = np.isfinite(patch) & (patch > 0.0) & (patch <= max_depth)
-    vs, us = np.nonzero(valid)
+    vs, us = np.nonzero(_valid_depth(patch, max_depth))
     d = patch[vs, us]
-    return patch_points(intrinsics, x0, y0, vs, us, d), d
+    return patch_points(intrinsics, x0, y0, vs, us, d, span=(x1 - x0, y1 - y0)), d
+
+
+def _valid_depth(patch: NDArray[np.float64], max_depth: float) -> NDArray[np.bool_]:
+    """Finite, > 0 and <= ``max_depth``; with a finite ``max_depth`` the two comparisons alone say so (NaN and
+    +-inf fail one of them)."""
+    valid: NDArray[np.bool_] = (patch > 0.0) & (patch <= max_depth)
+    if not math.isfinite(max_depth):
+        valid &= np.isfinite(patch)
+    return valid
 
 
 def localize(
@@ -113,7 +122,7 @@ def localize(
         return None
     # the box's pixels are back-projected once; the central part is a mask on them (same pixels, same order)
     patch = depth[y0:y1, x0:x1].astype(np.float64)
-    valid = np.isfinite(patch) & (patch > 0.0) & (patch <= cfg.max_depth)
+    valid = _valid_depth(patch, cfg.max_depth)
     cx0, cy0, cx1, cy1 = central_box(clipped, cfg.central_fraction)
     inner = np.zeros_like(valid)
     inner[cy0 - y0:cy1 - y0, cx0 - x0:cx1 - x0] = True
@@ -122,8 +131,9 @@ def localize(
         return None
     box_depth = patch[valid]
     vs, us = np.nonzero(valid)
-    box_points = camera_to_map(patch_points(intrinsics, x0, y0, vs, us, box_depth), pose)
-    position = box_points.take(central, axis=0).mean(axis=0)
+    box_points = camera_to_map(patch_points(intrinsics, x0, y0, vs, us, box_depth, span=(x1 - x0, y1 - y0)), pose)
+    # ``mean(axis=0)`` is this very sum (row after row) over the count, without its checks
+    position = np.add.reduce(box_points.take(central, axis=0), axis=0) / central.size
     reference = _median(box_depth.take(central))
     object_points = box_points.compress(_object_pixels(box_depth, box_points[:, 2], reference, cfg), axis=0)
     lo, hi = percentiles(object_points, cfg.extent_percentiles)
@@ -154,12 +164,15 @@ def _object_pixels(
     off_floor = keep & (height > cfg.floor_clearance)
     if off_floor.any():
         keep = off_floor
-    if not keep.any():  # only with a zero band: fall back to the pixel nearest the reference depth
+    elif not keep.any():  # only with a zero band: fall back to the pixel nearest the reference depth
         keep = np.zeros_like(keep)
         keep[int(np.argmin(np.abs(depth - reference)))] = True
         return keep
-    values = np.sort(depth[keep])
+    values = depth[keep]
     gap = max(cfg.extent_gap, cfg.extent_gap_relative * reference)
+    if _one_run(values, gap):  # most boxes: no break, so every kept pixel is connected (no sort needed)
+        return keep
+    values.sort()
     breaks = np.flatnonzero(np.diff(values) > gap)  # run k spans [starts[k], ends[k])
     starts = np.concatenate([[0], breaks + 1])
     ends = np.concatenate([breaks + 1, [len(values)]])
@@ -171,29 +184,54 @@ def _object_pixels(
     return connected
 
 
+_RUN_BUCKETS = 4096  # more buckets than this (a gap tiny against the depth range): sort instead
+
+
+def _one_run(values: NDArray[np.float64], gap: float) -> bool:
+    """True only when the sorted ``values`` (unsorted here, not empty) have no step wider than ``gap``.
+
+    Without sorting: the range cut into buckets a third of ``gap`` wide, every bucket holding a value. Two
+    neighbours in sorted order then lie in the same or adjacent buckets (the bucket index is monotone in the
+    value), so they differ by less than two thirds of ``gap`` plus rounding, and ``diff > gap`` holds nowhere.
+    False says nothing: the caller sorts."""
+    low = float(values.min())
+    span = float(values.max()) - low
+    if span <= gap:  # every step is at most the span (subtraction rounds monotonically)
+        return True
+    width = gap / 3.0
+    if not width > 0.0 or span / width > _RUN_BUCKETS:
+        return False
+    buckets = ((values - low) / width).astype(np.intp)  # >= 0, so the cast floors
+    return bool(np.bincount(buckets).all())
+
+
 def percentiles(points: NDArray[np.float64], qs: tuple[float, float]) -> NDArray[np.float64]:
     """``np.percentile(points, qs, axis=0)`` (its default linear method) bit for bit, without the general
-    function's checks and copies: numpy's virtual indexes and interpolation, step by step, over the order
-    statistics it reads (``order_statistics``)."""
+    function's checks and copies: numpy's virtual indexes and interpolation, step by step in float64 scalars
+    (the same IEEE operations numpy applies per element), over the order statistics it reads
+    (``order_statistics``)."""
     n = points.shape[0]
-    virtual = (n - 1) * np.true_divide(qs, 100)
-    previous = np.floor(virtual)
-    following = previous + 1
-    above = virtual >= n - 1
-    previous[above] = -1
-    following[above] = -1
-    below = virtual < 0
-    previous[below] = 0
-    following[below] = 0
-    first, second = previous.astype(np.intp) % n, following.astype(np.intp) % n
-    stats = order_statistics(points, {*first.tolist(), *second.tolist()})
-    a = np.stack([stats[k] for k in first.tolist()])
-    b = np.stack([stats[k] for k in second.tolist()])
-    gamma = np.asarray(virtual - previous, dtype=virtual.dtype).reshape(-1, 1)
-    diff = b - a
-    out: NDArray[np.float64] = np.add(a, diff * gamma)
-    np.subtract(b, diff * (1 - gamma), out=out, where=gamma >= 0.5, casting="unsafe", dtype=type(out.dtype))
-    return out
+    plan: list[tuple[int, int, float]] = []  # per q: the two ranks it interpolates between, and gamma
+    for q in qs:
+        virtual = (n - 1) * (q / 100)
+        if virtual >= n - 1:
+            previous, first, second = -1.0, n - 1, n - 1
+        elif virtual < 0:
+            previous, first, second = 0.0, 0, 0
+        else:
+            below = math.floor(virtual)
+            previous, first, second = float(below), below % n, (below + 1) % n
+        plan.append((first, second, virtual - previous))
+    stats = order_statistics(points, {k for first, second, _ in plan for k in (first, second)})
+    columns = {k: v.tolist() for k, v in stats.items()}
+    rows: list[list[float]] = []
+    for first, second, gamma in plan:
+        row = []
+        for a, b in zip(columns[first], columns[second], strict=True):
+            diff = b - a
+            row.append(b - diff * (1 - gamma) if gamma >= 0.5 else a + diff * gamma)
+        rows.append(row)
+    return np.array(rows)
 
 
 def order_statistics(points: NDArray[np.float64], ranks: set[int]) -> dict[int, NDArray[np.float64]]:

@@ -111,3 +111,80 @@ def test_the_box_percentiles_are_numpys_bit_for_bit() -> None:
                 points = np.round(points, 2)  # many equal values, as quantised depth gives
             for qs in ((5.0, 95.0), (0.0, 100.0), (10.0, 90.0), (2.5, 97.5)):
                 assert percentiles(points, qs).tobytes() == np.percentile(points, qs, axis=0).tobytes()
+
+
+def _object_pixels_by_sorting(depth: np.ndarray, height: np.ndarray, reference: float,
+                              cfg: GeometryConfig) -> np.ndarray:
+    """The rule of ``_object_pixels`` written out plainly: band, floor, then the sorted depths' run nearest
+    the reference (no shortcut for boxes without a break)."""
+    band = max(cfg.extent_band, cfg.extent_band_relative * reference)
+    keep = np.abs(depth - reference) <= band
+    if (keep & (height > cfg.floor_clearance)).any():
+        keep = keep & (height > cfg.floor_clearance)
+    if not keep.any():
+        keep = np.zeros_like(keep)
+        keep[int(np.argmin(np.abs(depth - reference)))] = True
+        return keep
+    values = np.sort(depth[keep])
+    gap = max(cfg.extent_gap, cfg.extent_gap_relative * reference)
+    runs = np.split(values, np.flatnonzero(np.diff(values) > gap) + 1)
+    nearest = int(np.argmin(np.abs(values - reference)))
+    start = 0
+    for run in runs:
+        if start <= nearest < start + run.size:
+            return keep & (depth >= run[0]) & (depth <= run[-1])
+        start += run.size
+    raise AssertionError("the nearest depth lies in no run")
+
+
+def test_the_object_pixels_shortcut_keeps_what_sorting_keeps() -> None:
+    """Boxes without a break in depth skip the sort (a bucket test); the pixels kept must be the sorting
+    rule's exactly, with breaks just over and just under the gap, ties, one pixel and a zero band."""
+    from ogamus.perception.geometry import _object_pixels, _one_run
+
+    rng = np.random.default_rng(11)
+    configs = [GeometryConfig(), GeometryConfig(extent_gap=0.02, extent_gap_relative=0.0),
+               GeometryConfig(extent_band=0.0, extent_band_relative=0.0),
+               GeometryConfig(extent_gap=0.0, extent_gap_relative=0.0)]
+    shortcuts = 0
+    for trial in range(3000):
+        cfg = configs[trial % len(configs)]
+        n = int(rng.integers(1, 400))
+        reference = float(rng.uniform(0.3, 6.0))
+        gap = max(cfg.extent_gap, cfg.extent_gap_relative * reference)
+        kind = trial % 5
+        if kind == 0:  # a dense surface: no break
+            depth = reference + rng.uniform(-0.2, 0.2, n)
+        elif kind == 1:  # an object and a wall behind it, just over or under the gap apart
+            split = reference + float(rng.uniform(0.0, 0.1))
+            step = gap * float(rng.choice([0.999999, 1.0, 1.000001, 1.5]))
+            depth = np.where(rng.random(n) < 0.6, split - rng.uniform(0.0, 0.1, n), split + step)
+        elif kind == 2:  # quantised depth: many ties
+            depth = np.round(reference + rng.normal(0.0, 0.15, n), 2)
+        elif kind == 3:  # sparse values: gaps of every size
+            depth = reference + rng.uniform(-1.0, 1.0, n) ** 3
+        else:  # evenly spaced at about the gap, the bucket test's edge
+            depth = reference + (np.arange(n) - n / 2) * gap * float(rng.uniform(0.3, 1.01))
+        height = rng.uniform(-0.05, 1.0, n)
+        got = _object_pixels(depth, height, reference, cfg)
+        assert np.array_equal(got, _object_pixels_by_sorting(depth, height, reference, cfg)), trial
+        kept = depth[got]
+        if kept.size and _one_run(kept, gap):
+            shortcuts += 1
+            assert not (np.diff(np.sort(kept)) > gap).any()
+    assert shortcuts > 500  # the shortcut is exercised, not only the sort
+
+
+def test_patch_points_with_and_without_span_and_beyond_the_image_agree() -> None:
+    from ogamus.belief.spatial import patch_points, pixel_rays
+
+    k = Intrinsics.from_fov(64, 48, 70.0)
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        x0, y0 = (int(v) for v in rng.integers(-5, 70, 2))
+        h, w = (int(v) for v in rng.integers(1, 30, 2))
+        vs, us = np.nonzero(rng.random((h, w)) < 0.8)
+        depth = rng.uniform(0.2, 8.0, vs.size)
+        expected = pixel_rays(k, us + x0, vs + y0) * depth[:, None]
+        for span in (None, (w, h)):
+            assert patch_points(k, x0, y0, vs, us, depth, span=span).tobytes() == expected.tobytes()
