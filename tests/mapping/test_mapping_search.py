@@ -150,3 +150,84 @@ def test_expansion_budget_and_reachability() -> None:
     assert reach[59, 59] and not reach[10, 30]
     trav[:5, 30] = False
     assert not reachable_mask(trav, (0, 0))[0, 59]
+
+
+def reference_component(trav: np.ndarray, start: tuple[int, int]) -> np.ndarray:
+    """Cells 4-connected to ``start`` over traversable ones (the start counts), by breadth-first search."""
+    seen = np.zeros_like(trav)
+    seen[start] = True
+    queue = [start]
+    while queue:
+        r, c = queue.pop()
+        for nr, nc in ((r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1)):
+            if 0 <= nr < trav.shape[0] and 0 <= nc < trav.shape[1] and trav[nr, nc] and not seen[nr, nc]:
+                seen[nr, nc] = True
+                queue.append((nr, nc))
+    return seen
+
+
+def reference_astar(trav: np.ndarray, start: tuple[int, int], goal: np.ndarray, diagonal: bool,
+                    weight: float) -> list[tuple[int, int]] | None:
+    """``astar``'s documented rule the plain way: goals cut to the start's component, the octile distance to
+    their bounding box times ``weight * (1 + 1e-3)``, ties of f broken by (row, column)."""
+    if goal[start]:
+        return [start]
+    goal = goal & trav & reference_component(trav, start)
+    if not goal.any():
+        return None
+    rows, cols = np.flatnonzero(goal.any(axis=1)), np.flatnonzero(goal.any(axis=0))
+    scale = weight * (1.0 + 1e-3)
+
+    def h(r: int, c: int) -> float:
+        dr = max(int(rows[0]) - r, 0, r - int(rows[-1]))
+        dc = max(int(cols[0]) - c, 0, c - int(cols[-1]))
+        return (dr + dc + (math.sqrt(2.0) - 2.0) * min(dr, dc)) * scale if diagonal else float(dr + dc) * scale
+
+    moves = [(-1, 0, 1.0), (1, 0, 1.0), (0, -1, 1.0), (0, 1, 1.0)]
+    if diagonal:
+        moves += [(dr, dc, math.sqrt(2.0)) for dr in (-1, 1) for dc in (-1, 1)]
+    cost, parent, closed = {start: 0.0}, {start: start}, set()
+    heap = [(h(*start), start)]
+    while heap:
+        _, (r, c) = heapq.heappop(heap)
+        if (r, c) in closed:
+            continue
+        if goal[r, c]:
+            path = [(r, c)]
+            while path[-1] != start:
+                path.append(parent[path[-1]])
+            return path[::-1]
+        closed.add((r, c))
+        for dr, dc, step in moves:
+            nr, nc = r + dr, c + dc
+            ok = 0 <= nr < trav.shape[0] and 0 <= nc < trav.shape[1] and trav[nr, nc] and (nr, nc) not in closed
+            if ok and dr and dc:
+                ok = bool(trav[r + dr, c] and trav[r, c + dc])
+            if ok and cost[(r, c)] + step < cost.get((nr, nc), math.inf):
+                cost[(nr, nc)] = cost[(r, c)] + step
+                parent[(nr, nc)] = (r, c)
+                heapq.heappush(heap, (cost[(nr, nc)] + h(nr, nc), (nr, nc)))
+    return None
+
+
+def test_paths_and_components_are_the_plain_references_exactly() -> None:
+    """The inlined heuristic and the flood-filled component give the very paths (not only their costs) of the
+    rule written out plainly, ties included, and the very reachable cells."""
+    rng = np.random.default_rng(23)
+    found = 0
+    for trial in range(150):
+        shape = (int(rng.integers(3, 30)), int(rng.integers(3, 30)))
+        trav = rng.random(shape) > rng.uniform(0.05, 0.45)
+        start = (int(rng.integers(0, shape[0])), int(rng.integers(0, shape[1])))
+        goal = np.zeros(shape, np.bool_)
+        centre = (int(rng.integers(0, shape[0])), int(rng.integers(0, shape[1])))
+        rr, cc = np.ogrid[:shape[0], :shape[1]]
+        goal[(rr - centre[0]) ** 2 + (cc - centre[1]) ** 2 <= int(rng.integers(0, 9))] = True
+        passable = trav.copy()
+        passable[start] = True
+        assert np.array_equal(reachable_mask(trav, start), reference_component(passable, start)), trial
+        for diagonal, weight in ((True, 1.0), (False, 1.0), (True, 2.0)):
+            expected = reference_astar(passable, start, goal, diagonal, weight)
+            assert astar(trav, start, goal, diagonal=diagonal, weight=weight) == expected, (trial, diagonal, weight)
+            found += expected is not None
+    assert found > 100
