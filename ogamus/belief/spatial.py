@@ -34,7 +34,11 @@ def size_of(bounds: Bounds) -> Vec3:
 def distance_to_bounds(point: Vec3, bounds: Bounds) -> float:
     """Euclidean distance from ``point`` to the box (0 inside it)."""
     lo, hi = bounds
-    return math.sqrt(sum(max(lo[k] - point[k], 0.0, point[k] - hi[k]) ** 2 for k in range(3)))
+    dx = max(lo[0] - point[0], 0.0, point[0] - hi[0])
+    dy = max(lo[1] - point[1], 0.0, point[1] - hi[1])
+    dz = max(lo[2] - point[2], 0.0, point[2] - hi[2])
+    # ``sum`` of the squares written out: its int start and left-to-right additions, so the same float
+    return math.sqrt(0 + dx**2 + dy**2 + dz**2)
 
 
 def inside_bounds(point: Vec3, bounds: Bounds, margin: float = 0.0, vertical_margin: float | None = None) -> bool:
@@ -67,17 +71,32 @@ def project(point: Vec3, pose: Pose, intrinsics: Intrinsics) -> tuple[float, flo
 
 
 def projected_box(bounds: Bounds, pose: Pose, intrinsics: Intrinsics) -> tuple[float, float, float, float] | None:
-    """The image rectangle covering the projections of the box's corners that lie in front of the camera."""
+    """The image rectangle covering the projections of the box's corners that lie in front of the camera.
+
+    ``project`` of each corner, unrolled: a corner's camera coordinate is ``sum`` of three products (``0 +
+    a + b + c``, left to right), and each product depends on one of the corner's map coordinates only, so
+    the products are formed once per box face instead of once per corner; the additions and the corner
+    order (hence the min and max of ties) are ``project``'s."""
     lo, hi = bounds
+    rotation = pose.rotation_rows()  # columns: camera right, down, forward in the map frame
+    xs = (lo[0] - pose.x, hi[0] - pose.x)
+    ys = (lo[1] - pose.y, hi[1] - pose.y)
+    zs = (lo[2] - pose.z, hi[2] - pose.z)
+    # per camera axis: the first product with sum's int start added, then the other two
+    first = [[0 + rotation[0][axis] * d for d in xs] for axis in range(3)]
+    second = [[rotation[1][axis] * d for d in ys] for axis in range(3)]
+    third = [[rotation[2][axis] * d for d in zs] for axis in range(3)]
+    fx, fy, cx, cy = intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy
     us: list[float] = []
     vs: list[float] = []
-    for x in (lo[0], hi[0]):
-        for y in (lo[1], hi[1]):
-            for z in (lo[2], hi[2]):
-                seen = project((x, y, z), pose, intrinsics)
-                if seen is not None and seen[2] > 0.05:
-                    us.append(seen[0])
-                    vs.append(seen[1])
+    for i in range(2):
+        for j in range(2):
+            partial = (first[0][i] + second[0][j], first[1][i] + second[1][j], first[2][i] + second[2][j])
+            for k in range(2):
+                z = partial[2] + third[2][k]
+                if z > 0.05:  # project's "in front" (z > 1e-6) and the corner test's depth above 5 cm
+                    us.append(fx * (partial[0] + third[0][k]) / z + cx)
+                    vs.append(fy * (partial[1] + third[1][k]) / z + cy)
     if not us:
         return None
     return (min(us), min(vs), max(us), max(vs))
