@@ -269,9 +269,7 @@ class OccupancyMap:
         table = self._ray_table(intrinsics)
         step = cfg.pixel_stride
         sampled = depth_arr[step // 2 :: step, step // 2 :: step].reshape(-1).astype(np.float64)
-        valid = np.isfinite(sampled) & (sampled > 0.0)
-        cam = table.rays[:, valid] * sampled[valid]
-        world = pose.rotation() @ cam
+        world = pose.rotation() @ _ray_points(table.rays, sampled)
         px, py = pose.x, pose.y
         dx, dy, z = world[0], world[1], world[2] + pose.z  # dx, dy relative to the camera
         horizontal = np.hypot(dx, dy)
@@ -282,8 +280,9 @@ class OccupancyMap:
         carving = is_floor | is_obstacle
 
         # farthest ray end per azimuth bin: everything nearer in that bin was passed over
-        reach = np.minimum(horizontal[carving], cfg.max_range)
-        azimuth = np.arctan2(dy[carving], dx[carving])
+        carved_range, carved_dx, carved_dy = horizontal[carving], dx[carving], dy[carving]
+        reach = np.minimum(carved_range, cfg.max_range)
+        azimuth = np.arctan2(carved_dy, carved_dx)
         bins = _azimuth_bins(azimuth, math.radians(pose.yaw), table)
         reach_per_bin = np.zeros(table.n_bins, np.float64)
         np.maximum.at(reach_per_bin, bins, reach)
@@ -292,14 +291,8 @@ class OccupancyMap:
         gap_fill = np.minimum(np.roll(reach_per_bin, 1), np.roll(reach_per_bin, -1))
         reach_per_bin = np.where(empty, gap_fill, reach_per_bin)
 
-        scale = np.where(horizontal[carving] > 0.0, reach / np.maximum(horizontal[carving], 1e-9), 0.0)
-        end_x = px + dx[carving] * scale
-        end_y = py + dy[carving] * scale
         pad = self._footprint_radius() + res
-        window = self._window(
-            min(px - pad, float(end_x.min(initial=px))), max(px + pad, float(end_x.max(initial=px))),
-            min(py - pad, float(end_y.min(initial=py))), max(py + pad, float(end_y.max(initial=py))),
-        )
+        window = self._window(*_reach_extent(px, py, carved_dx, carved_dy, carved_range, cfg.max_range, pad))
         if window is None:
             return False
         rows, cols = window
@@ -390,6 +383,46 @@ class OccupancyMap:
             table = _RayTable(rays, 2.0 * math.pi / n_bins, n_bins)
             self._ray_tables[key] = table
         return table
+
+
+def _ray_points(rays: NDArray[np.float64], depth: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Camera-frame points (3 x N) of the rays whose ``depth`` is valid (finite, > 0): ``rays[:, valid] *
+    depth[valid]`` bit for bit and in its memory layout (column-major), so a matrix product of it gets the
+    same operands; built row by row with contiguous reads, where that product broadcast over a 3-long inner
+    axis and cost several times as much."""
+    valid = np.isfinite(depth) & (depth > 0.0)
+    if not valid.all():
+        rays, depth = rays.compress(valid, axis=1), depth.compress(valid)
+    points = np.empty((depth.size, 3)).T
+    for axis in range(3):
+        np.multiply(rays[axis], depth, out=points[axis])
+    return points
+
+
+def _reach_extent(px: float, py: float, dx: NDArray[np.float64], dy: NDArray[np.float64],
+                  horizontal: NDArray[np.float64], max_range: float, pad: float) -> tuple[float, float, float, float]:
+    """``(x0, x1, y0, y1)``: the box round ``(px, py)`` grown by ``pad`` and holding the end of every ray, the
+    ray ``(dx, dy)`` (of length ``horizontal``) cut at ``max_range``; the end is ``p + d * scale``, ``scale``
+    being ``min(h, max_range) / max(h, 1e-9)`` (0 where h is 0).
+
+    Without forming every end: a ray within range has ``scale = h / h = 1`` exactly, so its end is ``p + d``,
+    and since rounding is monotone the least of those is ``p + min(d)`` (the greatest likewise); only the
+    rays beyond range are scaled. Rays shorter than 1e-9 m end within 1e-9 m of ``p``, well inside ``pad``,
+    whichever way they are counted."""
+    far = horizontal > max_range
+    near = ~far
+    x0, x1, y0, y1 = px - pad, px + pad, py - pad, py + pad
+    if near.any():
+        x0 = min(x0, px + float(dx.min(where=near, initial=np.inf)))
+        x1 = max(x1, px + float(dx.max(where=near, initial=-np.inf)))
+        y0 = min(y0, py + float(dy.min(where=near, initial=np.inf)))
+        y1 = max(y1, py + float(dy.max(where=near, initial=-np.inf)))
+    if far.any():
+        scale = max_range / horizontal[far]
+        end_x, end_y = px + dx[far] * scale, py + dy[far] * scale
+        x0, x1 = min(x0, float(end_x.min())), max(x1, float(end_x.max()))
+        y0, y1 = min(y0, float(end_y.min())), max(y1, float(end_y.max()))
+    return x0, x1, y0, y1
 
 
 def _azimuth_bins(azimuth: NDArray[np.float64], yaw: float, table: _RayTable) -> NDArray[np.int64]:

@@ -201,3 +201,48 @@ def test_cells_within_matches_distances() -> None:
         x, y = grid.cell_to_world((int(r), int(c)))
         assert math.hypot(x - 0.33, y + 0.21) <= 0.5
     assert 60 <= int(mask.sum()) <= 100  # about pi * 5^2 cells
+
+
+def test_ray_points_are_the_masked_product_in_its_layout() -> None:
+    """The frame's camera points are what ``rays[:, valid] * depth[valid]`` gave, values and memory layout, so
+    the rotation's matrix product sees the same operands: with invalid depths (0, NaN, inf) and without."""
+    from ogamus.mapping.occupancy import _ray_points
+
+    rng = np.random.default_rng(2)
+    for trial in range(60):
+        n = int(rng.integers(0, 3000))
+        rays = np.ascontiguousarray(rng.normal(size=(3, n)))
+        depth = rng.uniform(0.1, 9.0, n)
+        if trial % 2:
+            depth[rng.random(n) < 0.2] = rng.choice([0.0, np.nan, np.inf, -1.0])
+        valid = np.isfinite(depth) & (depth > 0.0)
+        expected = rays[:, valid] * depth[valid]
+        got = _ray_points(rays, depth)
+        assert got.shape == expected.shape and got.strides == expected.strides
+        assert got.tobytes(order="A") == expected.tobytes(order="A")
+        pose_rotation = rng.normal(size=(3, 3))
+        assert (pose_rotation @ got).tobytes() == (pose_rotation @ expected).tobytes()
+
+
+def test_reach_extent_is_the_extent_of_every_scaled_ray_end() -> None:
+    """The window's box from ray ends computed the plain way (every end scaled, then min and max), to the
+    last bit: rays within and beyond range, of zero and sub-nanometre length, none at all."""
+    from ogamus.mapping.occupancy import _reach_extent
+
+    rng = np.random.default_rng(8)
+    for trial in range(400):
+        n = int(rng.integers(0, 500))
+        length = rng.choice([rng.uniform(0.0, 8.0, n), rng.uniform(0.0, 1e-9, n), np.zeros(n)],
+                            p=[0.8, 0.1, 0.1]) if trial % 7 else rng.uniform(0.0, 8.0, n)
+        angle = rng.uniform(-np.pi, np.pi, n)
+        dx, dy = length * np.cos(angle), length * np.sin(angle)
+        horizontal = np.hypot(dx, dy)
+        px, py = (float(v) for v in rng.uniform(-10.0, 10.0, 2))
+        max_range, pad = float(rng.choice([5.0, 2.0, 0.5])), float(rng.uniform(0.2, 0.4))
+        reach = np.minimum(horizontal, max_range)
+        scale = np.where(horizontal > 0.0, reach / np.maximum(horizontal, 1e-9), 0.0)
+        end_x, end_y = px + dx * scale, py + dy * scale
+        expected = (min(px - pad, float(end_x.min(initial=px))), max(px + pad, float(end_x.max(initial=px))),
+                    min(py - pad, float(end_y.min(initial=py))), max(py + pad, float(end_y.max(initial=py))))
+        got = _reach_extent(px, py, dx, dy, horizontal, max_range, pad)
+        assert np.array(got).tobytes() == np.array(expected).tobytes(), trial
