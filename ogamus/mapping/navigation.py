@@ -311,6 +311,8 @@ def segment_clear(grid_map: OccupancyMap, trav: BoolGrid, a: Point, b: Point) ->
     """Whether the straight segment a-b stays on traversable cells (sampled at a third of a cell)."""
     res = grid_map.resolution
     samples = max(2, math.ceil(math.dist(a, b) / (res / 3.0)) + 1)
+    if samples <= _SCALAR_SAMPLES:
+        return _segment_clear_scalar(grid_map, trav, a, b, samples)
     t = np.linspace(0.0, 1.0, samples)
     cols = np.floor((a[0] + (b[0] - a[0]) * t - grid_map.origin_x) / res).astype(np.int64)
     rows = np.floor((a[1] + (b[1] - a[1]) * t - grid_map.origin_y) / res).astype(np.int64)
@@ -318,6 +320,31 @@ def segment_clear(grid_map: OccupancyMap, trav: BoolGrid, a: Point, b: Point) ->
     if rows.min() < 0 or cols.min() < 0 or rows.max() >= n_rows or cols.max() >= n_cols:
         return False
     return bool(trav[rows, cols].all())
+
+
+_SCALAR_SAMPLES = 96  # up to this many samples (a 3 m segment at 0.1 m cells) a loop beats numpy's set-up
+
+
+def _segment_clear_scalar(grid_map: OccupancyMap, trav: BoolGrid, a: Point, b: Point, samples: int) -> bool:
+    """``segment_clear`` for a short segment, sample by sample: ``np.linspace``'s points (``k * (1 / (n - 1))``,
+    the last one exactly 1) and the same arithmetic per point, so the same cells; stops at the first
+    off-grid or blocked one, and looks each cell up once however many samples fall in it."""
+    res, origin_x, origin_y = grid_map.resolution, grid_map.origin_x, grid_map.origin_y
+    n_rows, n_cols = trav.shape
+    step = 1.0 / (samples - 1)
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    last = (-1, -1)
+    for k in range(samples):
+        t = k * step if k < samples - 1 else 1.0
+        col = math.floor((a[0] + dx * t - origin_x) / res)
+        row = math.floor((a[1] + dy * t - origin_y) / res)
+        if row < 0 or col < 0 or row >= n_rows or col >= n_cols:
+            return False
+        if (row, col) != last:
+            if not trav[row, col]:
+                return False
+            last = (row, col)
+    return True
 
 
 def face_target(

@@ -249,3 +249,36 @@ def test_a_gap_the_inflation_closes_is_squeezed_through() -> None:
     never = OccupancyMap.from_snapshot(GridSnapshot(origin, origin, RES, cells.copy()),
                                        MapConfig(resolution=RES, squeeze_radius=0.2))
     assert Navigator().decide(never, Pose(0.0, 1.75, 1.5, 0.0, 30.0), goal).status is NavStatus.UNREACHABLE
+
+
+def test_short_segments_are_checked_as_the_sampled_line_checks_them() -> None:
+    """The loop for short segments samples the very points ``np.linspace`` gives and reads the same cells:
+    the same answer on random grids, segments leaving the grid, of zero length and along cell edges."""
+    from ogamus.mapping import OccupancyMap
+    from ogamus.mapping.navigation import segment_clear
+
+    def sampled_line(grid_map: OccupancyMap, trav: np.ndarray, a: tuple[float, float],
+                     b: tuple[float, float]) -> bool:
+        res = grid_map.resolution
+        t = np.linspace(0.0, 1.0, max(2, math.ceil(math.dist(a, b) / (res / 3.0)) + 1))
+        cols = np.floor((a[0] + (b[0] - a[0]) * t - grid_map.origin_x) / res).astype(np.int64)
+        rows = np.floor((a[1] + (b[1] - a[1]) * t - grid_map.origin_y) / res).astype(np.int64)
+        if rows.min() < 0 or cols.min() < 0 or rows.max() >= trav.shape[0] or cols.max() >= trav.shape[1]:
+            return False
+        return bool(trav[rows, cols].all())
+
+    rng = np.random.default_rng(6)
+    grid_map = OccupancyMap()
+    half = grid_map.shape[0] * grid_map.resolution / 2.0
+    answers = set()
+    for trial in range(3000):
+        trav = rng.random(grid_map.shape) > rng.choice([0.0, 0.02, 0.2])
+        a = (float(rng.uniform(-half - 0.5, half + 0.5)), float(rng.uniform(-half - 0.5, half + 0.5)))
+        if trial % 5 == 0:  # on cell edges
+            a = (round(a[0], 1) + grid_map.origin_x % 0.1, round(a[1], 1) + grid_map.origin_y % 0.1)
+        length, angle = float(rng.choice([0.0, 0.25, rng.uniform(0.0, 3.5)])), float(rng.uniform(-np.pi, np.pi))
+        b = (a[0] + length * math.cos(angle), a[1] + length * math.sin(angle))
+        expected = sampled_line(grid_map, trav, a, b)
+        assert segment_clear(grid_map, trav, a, b) is expected, trial
+        answers.add(expected)
+    assert answers == {True, False}
