@@ -3,7 +3,8 @@
 Recordings are made with ``replay.testing.record_live`` at the simulator's frame size (224x224), then
 replayed with their own plug-ins (faithful, checked) and with a swapped predictor. A directory of
 ``POOL_EPISODES`` recordings (``POOL_STEPS_PER_STEP`` x ``--steps`` long) is replayed in-process and by two
-spawned workers, and two one-step recordings by two workers: what starting them costs.
+workers (forked where safe, as ``replay DIR --workers`` does), and two one-step recordings by two workers:
+what starting them costs.
 """
 
 from __future__ import annotations
@@ -76,8 +77,8 @@ def bench_replay(args: argparse.Namespace) -> dict[str, Any]:
     out["headline"] = [
         {"what": "replay gt+gt, one core", "measured": out["gt+gt"]["replay_steps_per_s"], "unit": "steps/s",
          "target": REPLAY_TARGET, "met": out["gt+gt"]["replay_steps_per_s"] >= REPLAY_TARGET},
-        {"what": f"replay of {POOL_EPISODES} recordings x {pool_steps} steps, 2 spawned workers (their start-up "
-                 f"included)",
+        {"what": f"replay of {POOL_EPISODES} recordings x {pool_steps} steps, 2 workers, forked where safe "
+                 f"(their start-up included)",
          "measured": round(speed_up, 2), "unit": "x in-process",
          "reference": f"starting 2 workers {out['directory_workers2_start_s']} s; free cores bound it",
          "target": 1.8, "met": speed_up >= 1.8},
