@@ -5,7 +5,9 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
+import subprocess
 import sys
+import textwrap
 import threading
 import types
 from dataclasses import dataclass
@@ -116,20 +118,41 @@ class WhereAmI:
         return self.n, worker.label, os.getpid()
 
 
-@pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods(), reason="no fork on this platform")
-def test_a_forking_pool_forks_only_from_a_single_threaded_process(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.delitem(sys.modules, "torch", raising=False)  # other tests in this process may have imported it
+FORKED_POOL = textwrap.dedent("""
+    import os
+    from dataclasses import dataclass
+    from ogamus.core.workers import LocalPool
+
+    @dataclass(frozen=True)
+    class WhereAmI:
+        n: int
+
+        def run_in(self, worker):
+            return self.n, worker.label, os.getpid()
+
     pool = LocalPool(2, fork=True)
-    assert pool.start_method() == "fork"
+    print(pool.start_method())
+    out = sorted(pool.run([WhereAmI(i) for i in range(6)]))
+    print([n for n, _, _ in out] == list(range(6)), {label for _, label, _ in out} <= {"0", "1"},
+          os.getpid() not in {p for _, _, p in out})
+""")
+
+
+@pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods(), reason="no fork on this platform")
+def test_a_forking_pool_forks_only_from_a_single_threaded_process() -> None:
+    # a fresh interpreter: this one may hold other tests' threads and torch
+    result = subprocess.run([sys.executable, "-c", FORKED_POOL], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.splitlines() == ["fork", "True True True"]
     assert isinstance(replaying := make_backend(2, fork=True), LocalPool) and replaying.fork
-    outcomes = sorted(pool.run([WhereAmI(i) for i in range(6)]))
-    assert [n for n, _, _ in outcomes] == list(range(6))
-    assert {label for _, label, _ in outcomes} <= {"0", "1"} and os.getpid() not in {p for _, _, p in outcomes}
+    pool = LocalPool(2, fork=True)
     stop = threading.Event()
     other = threading.Thread(target=stop.wait)
     other.start()
     try:  # another thread's locks would stay held in a forked child: spawned then
         assert pool.start_method() == "spawn"
+        outcomes = sorted(pool.run([WhereAmI(i) for i in range(4)]))
+        assert [n for n, _, _ in outcomes] == list(range(4)) and os.getpid() not in {p for _, _, p in outcomes}
     finally:
         stop.set()
         other.join()
