@@ -262,15 +262,21 @@ def replay_directory(source: str | Path, output: str | Path, options: ReplayOpti
     # a replay runs no simulator: its workers may be forked from this process, which has imported what they
     # need (spawned ones import it anew, about half a second of CPU each)
     backend = make_backend(min(workers, len(jobs)) if workers is not None else None, ray, fork=True)
-    bar = None
-    if progress:
-        from tqdm import tqdm
+    bar: Any = None
 
-        bar = tqdm(total=len(jobs), desc="replay", unit="episode")
+    def done(_: ReplayOutcome) -> None:
+        # the bar is made at the first outcome, when the workers are running: a bar's monitor thread made
+        # before them would have made the pool spawn them (see LocalPool.start_method)
+        nonlocal bar
+        if bar is None:
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(jobs), desc="replay", unit="episode")
+        bar.update(1)
+
     try:
         outcomes: list[ReplayOutcome] = run_in_order(
-            backend, jobs, lambda job: job.source, lambda outcome: outcome.source,
-            None if bar is None else lambda _: bar.update(1))
+            backend, jobs, lambda job: job.source, lambda outcome: outcome.source, done if progress else None)
     except WorkerError as exc:
         raise ReplayError(f"{exc}; rerun with --workers 1 to see the error") from exc
     finally:

@@ -158,6 +158,30 @@ def test_a_forking_pool_forks_only_from_a_single_threaded_process() -> None:
         other.join()
 
 
+PROGRESS_REPLAY = textwrap.dedent("""
+    import sys
+    from ogamus.core.workers import LocalPool
+    from replay.runner import ReplayOptions, replay_directory
+
+    chosen = []
+    plain = LocalPool.start_method
+    LocalPool.start_method = lambda self: chosen.append(plain(self)) or chosen[-1]
+    outcomes = replay_directory(sys.argv[1], sys.argv[2], ReplayOptions(predictor="gt"), workers=2, progress=True)
+    print(chosen, [o.status for o in outcomes])
+""")
+
+
+@pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods(), reason="no fork on this platform")
+def test_a_directory_replay_with_a_progress_bar_still_forks(episodes: Path, tmp_path: Path) -> None:
+    """The bar's monitor thread, made before the workers, made the pool spawn them: it is made at the first
+    outcome (a fresh interpreter, as above)."""
+    result = subprocess.run([sys.executable, "-c", PROGRESS_REPLAY, str(episodes), str(tmp_path / "out")],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.splitlines() == ["['fork'] ['complete', 'complete', 'complete']"]
+    assert "replay" in result.stderr  # the bar was shown
+
+
 def test_a_forking_pool_spawns_once_torch_is_imported(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "torch", types.ModuleType("torch"))
     assert LocalPool(2, fork=True).start_method() == "spawn"
