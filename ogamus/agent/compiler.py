@@ -11,6 +11,7 @@ from ogamus.agent.config import ExecutiveConfig
 from ogamus.agent.ledger import FailureLedger, Point
 from ogamus.agent.routines import Routine, RoutineKind, primitive_of
 from ogamus.belief.spatial import distance_to_bounds
+from ogamus.belief.vocabulary import SUPPORT
 from ogamus.core.classes import OPENABLE, PICKUPABLE
 from ogamus.core.types import Action, ActionKind, Atom, Belief, ObjectBelief, Vec3
 from ogamus.mapping import NavigationGoal, OccupancyMap, reachable_mask
@@ -148,12 +149,32 @@ def pickup_doubt(target_id: str, belief: Belief, config: ExecutiveConfig = DEFAU
     the detector gave that object once or twice. A target merely not detected in the current frame is no
     reason (a small thing looked down at from close by often is not)."""
     target = belief.object(target_id)
+    other = outnumbered_by(target, belief, config)
+    if other is None:
+        return ""
+    return f"{target_id} is also seen as {other.id} ({other.sightings} sightings to {target.sightings})"
+
+
+def outnumbered_by(target: ObjectBelief, belief: Belief, config: ExecutiveConfig = DEFAULTS) -> ObjectBelief | None:
+    """A symbol of another class, of the same kind (pickupable or not), at the very place of ``target``
+    and seen more than ``pickup_outnumbered`` times as often: the class the detector mostly gives the thing
+    there (None when there is none). A chair seen as a shelf now and then, a coffee machine as a pot, a
+    cloth as a CD: each drew plans, approaches and Puts as the goal's object. One believed to rest on or in
+    the other is another thing, not the same one seen twice: a fork on a plate, an egg in a bowl (their
+    boxes overlap more than a coffee machine's and the pot it was taken for did, so the boxes cannot tell)."""
+    pickupable = target.cls in PICKUPABLE
     for other in belief.objects:
-        if (other.id != target_id and other.cls != target.cls and other.cls in PICKUPABLE
+        if (other.id != target.id and other.cls != target.cls and (other.cls in PICKUPABLE) == pickupable
                 and other.sightings > config.pickup_outnumbered * target.sightings
-                and math.dist(other.position, target.position) <= config.pickup_same_place):
-            return f"{target_id} is also seen as {other.id} ({other.sightings} sightings to {target.sightings})"
-    return ""
+                and math.dist(other.position, target.position) <= config.pickup_same_place
+                and not _stacked(target.id, other.id, belief)):
+            return other
+    return None
+
+
+def _stacked(a: str, b: str, belief: Belief) -> bool:
+    """Whether the belief holds one of ``a`` and ``b`` on or in the other."""
+    return any(Atom(p, pair) in belief.state for p in SUPPORT for pair in ((a, b), (b, a)))
 
 
 def aim(kind: ActionKind, obj: ObjectBelief, belief: Belief, attempt: int = 0,
@@ -162,7 +183,8 @@ def aim(kind: ActionKind, obj: ObjectBelief, belief: Belief, attempt: int = 0,
     would hit the drawer under a sink or the lower shelf of a table, so a Put aims at the top of the
     estimated box above that face (at most 0.6 m up: a noisy box may take in the wall behind), and
     first away from the things known to stand on it (a Put at a plate on the table lands on the plate),
-    but no farther than ``put_shift`` from above the seen face. A retry aims straight above the face,
+    but no farther than ``put_shift`` from above the seen face (above the box's centre for a portable
+    receptacle, whose box is the mean of its sightings'). A retry aims straight above the face,
     a second retry at the face itself: the box may be wrong. A PickUp aims off the other things there
     (``pick_point``)."""
     if kind is ActionKind.PICK_UP and obj.bounds is not None:
@@ -172,12 +194,19 @@ def aim(kind: ActionKind, obj: ObjectBelief, belief: Belief, attempt: int = 0,
     x, y, z = obj.position
     (x0, y0, _), (x1, y1, top) = obj.bounds
     height = min(max(top - 0.01, z), z + 0.6)
+    if obj.cls in PICKUPABLE and attempt == 0:
+        # a cup, a bowl, a plate: the seen face is its near rim, and a fork put above a cup's missed it by 8 cm
+        # and lay on the counter; its box, the mean of its sightings', is centred on it
+        x, y = (x0 + x1) / 2.0, (y0 + y1) / 2.0
     if attempt == 1:
         return (x, y, height)
+    # what stands on the surface: its box's bottom near the surface's height. The chairs round a dining table
+    # reach under and over it (their boxes, unions of views, spanned half the table each) and left no point
+    # clear: the egg went down at the seen face, onto the plate there
     others = [
         o.bounds for o in belief.objects
         if o.id != obj.id and o.id != belief.holding and o.bounds is not None
-        and o.bounds[1][2] >= height - 0.05 and o.bounds[0][2] <= height + 0.3
+        and o.bounds[1][2] >= height - 0.05 and height - 0.1 <= o.bounds[0][2] <= height + 0.3
         and o.bounds[0][0] <= x1 and o.bounds[1][0] >= x0 and o.bounds[0][1] <= y1 and o.bounds[1][1] >= y0
     ]
     if not others:

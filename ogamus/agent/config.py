@@ -63,9 +63,16 @@ class ExecutiveConfig:
     # holds a missing class with at least this fraction of the chance of the class's likeliest host type
     # (the semantic priors counted in the training scenes; 0: every receptacle), nearest first
     inspect_likely: float = 0.1
+    # a known, not yet inspected host of a missing goal class is inspected before exploring on when the training
+    # scenes show that class on or in at least this fraction of the host type's instances (the semantic priors:
+    # a sink's basin, a bathtub's); 1.0: only hosts that held the class every time
+    inspect_certain: float = 0.9
     # metres: a surface longer than this is looked at from the middle of each of its equal parts no longer
     # than it (a credit card at the far end of a sofa looked at from its middle was never seen); 0: once
     inspect_span: float = 1.2
+    # leave out of plans and inspections a goal-class symbol that another class's symbol outnumbers at the same
+    # place (``outnumbered_by``), until its own sightings catch up; the PickUp check above waits instead
+    plan_outnumbered: bool = False
     # close what an inspection opened once its inside was seen and the small goal objects are still missing
     close_after_look: bool = True
 
@@ -82,6 +89,8 @@ class ExecutiveConfig:
                      "small_approach", "put_clearance", "put_shift", "pick_shift", "success_margin", "near_view"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"executive.{name} must be positive, got {getattr(self, name)}")
+        if not 0.0 < self.inspect_certain <= 1.0:
+            raise ConfigError(f"executive.inspect_certain must be in (0, 1], got {self.inspect_certain}")
         if not 0.0 <= self.inspect_likely <= 1.0:
             raise ConfigError(f"executive.inspect_likely must be in [0, 1], got {self.inspect_likely}")
         if self.forgive_after < 0:

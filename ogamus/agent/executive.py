@@ -12,7 +12,7 @@ import math
 from dataclasses import replace
 from typing import Any
 
-from ogamus.agent.compiler import ActionCompiler, pickup_doubt
+from ogamus.agent.compiler import ActionCompiler, outnumbered_by, pickup_doubt
 from ogamus.agent.config import AgentConfig
 from ogamus.agent.exploring import Exploration, look_around
 from ogamus.agent.ledger import FailureLedger
@@ -133,8 +133,15 @@ class Executive:
         return [o for o in belief.objects if o.sightings >= self.config.min_sightings]
 
     def relevant(self, belief: Belief) -> list[ObjectBelief]:
-        """Confirmed objects of the classes the goal mentions, minus ones the ledger leaves out."""
-        return [o for o in self.confirmed(belief) if o.cls in self.goal_types and not self.ledger.left_out(o.id)]
+        """Confirmed objects of the classes the goal mentions, minus ones the ledger leaves out (and, with
+        ``plan_outnumbered``, ones another class outnumbers where they stand)."""
+        return [o for o in self.confirmed(belief) if o.cls in self.goal_types and not self.ledger.left_out(o.id)
+                and not self._outnumbered(o, belief)]
+
+    def _outnumbered(self, o: ObjectBelief, belief: Belief) -> bool:
+        if not self.rules.plan_outnumbered or o.id == belief.holding or Atom("manipulated", (o.id,)) in belief.state:
+            return False
+        return outnumbered_by(o, belief, self.rules) is not None
 
     def goal_reached(self, belief: Belief) -> bool:
         return self._goal_believed(belief) and (self.success_distance is None or self._near_in_view(belief))

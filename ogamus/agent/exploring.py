@@ -99,6 +99,9 @@ class Exploration:
         shut = self._close_after_look(belief, observation, small)
         if shut is not None:
             return shut
+        sure = self.certain_host(belief, observation, confirmed, missing)
+        if sure is not None:
+            return sure
         if isinstance(explorer, GoalDirectedExplorer) and small:
             candidates = self.candidates(belief, confirmed)
             choice = guarded("explorer", self.explorer_name, observation.step,
@@ -195,6 +198,30 @@ class Exploration:
         if part is None:
             return self._inspect(nearest.id, False, belief, remember=False)
         return self._inspect_part(nearest, part, belief)
+
+    def certain_host(self, belief: Belief, observation: Observation, confirmed: Sequence[ObjectBelief],
+                     missing: set[str]) -> Routine | None:
+        """Inspect the nearest known host of a missing goal class that nearly every host of its type holds in the
+        training scenes (``ExecutiveConfig.inspect_certain``), before exploring on. A sink's basin lies 0.18 m
+        below the sink's rim and shows only from within about 1.5 m: with the sink known from the start, the
+        agent followed frontiers for 200 steps and never saw the basin its goal named. None when no such host is
+        known (or each was inspected)."""
+        if not missing:
+            return None
+        if self._priors is None:
+            self._priors = load_priors()
+        priors = self._priors
+        pose = observation.pose
+        hosts = [
+            o for o in confirmed
+            if o.cls in RECEPTACLE and o.id not in self.inspected and not self.ledger.left_out(o.id)
+            and not (self._closed(o, belief) and belief.holding is not None)
+            and any(priors.host_chance(cls, o.cls) >= self.rules.inspect_certain for cls in missing)
+        ]
+        if not hosts:
+            return None
+        nearest = min(hosts, key=lambda o: (math.dist(o.position[:2], (pose.x, pose.y)), o.id))
+        return self._inspect(nearest.id, self._closed(nearest, belief), belief)
 
     def host_likelihood(self, host: str, classes: Iterable[str]) -> float:
         """How likely a ``host`` holds one of ``classes``, relative to each class's likeliest host type (1.0:

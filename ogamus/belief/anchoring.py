@@ -8,6 +8,11 @@ Rules, in order, for one frame:
 2. **The held object** moves with the agent, so it is not anchored by position. When the agent holds
    ``held``, detections of its class within ``held_radius`` of the camera are that object: the
    nearest updates it (its position is *replaced*, not averaged), the others are dropped.
+   **The just-placed object** (``placed``: put down by the action this frame answers) may have come to
+   rest beside or below the point it was aimed at: it takes the nearest detection of its class within
+   ``placed_reach`` of that point that no other symbol of its class is within ``merge_distance`` of (its
+   position and box *replaced*, one sighting more). A bowl aimed at a dresser's edge fell onto the bed by
+   it, 0.3 m lower; a new symbol there left the old one believed on the dresser, and the agent stopped.
 3. **Truncated detections** (box touching the image border; needs ``camera`` and ``intrinsics``) show
    only part of their object, so the mean point of the box centre is biased toward the visible part
    and would drag positions, split objects and merge neighbours (stacked drawers, cabinets in a
@@ -80,6 +85,7 @@ class AnchoringConfig:
     truncated_reach: float = 1.5  # metres: how far a truncated detection's point may be from a large object
     held_radius: float = 1.0  # metres from the camera within which the held object's class is the held object
     hold_offset: float = 0.5  # metres in front of the camera where an unseen held object is assumed
+    placed_reach: float = 0.6  # metres from a Put's target point within which its object is looked for
 
     def __post_init__(self) -> None:
         if not self.merge_distance > 0.0:
@@ -91,7 +97,7 @@ class AnchoringConfig:
         lengths = {"duplicate_distance": self.duplicate_distance, "extent_margin": self.extent_margin,
                    "extent_margin_z": self.extent_margin_z,
                    "truncated_reach": self.truncated_reach, "held_radius": self.held_radius,
-                   "hold_offset": self.hold_offset}
+                   "hold_offset": self.hold_offset, "placed_reach": self.placed_reach}
         negative = {k: v for k, v in lengths.items() if v < 0.0}
         if negative:
             raise ConfigError(f"distances must be >= 0, got {negative}")
@@ -134,12 +140,14 @@ def anchor(
     held: str | None = None,
     camera: Pose | None = None,
     intrinsics: Intrinsics | None = None,
+    placed: str | None = None,
 ) -> tuple[ObjectBelief, ...]:
     """The belief objects after one frame; see the module doc for the rules.
 
     ``positions[i]``/``sizes[i]`` (and optional ``bounds[i]``) belong to ``detections[i]``; a detection
     with no position (no valid depth) is not anchored. ``camera`` (the observation's pose) enables the
-    held-object rule, ``camera`` with ``intrinsics`` the truncated-box rule. Existing objects keep
+    held-object rule, ``camera`` with ``intrinsics`` the truncated-box rule, ``placed`` (the object a Put
+    just set down, already moved to its target point) the just-placed rule. Existing objects keep
     their order, new ones follow. Every object comes back with ``seen_now``/``bbox`` for this frame.
     """
     cfg = config or AnchoringConfig()
@@ -163,6 +171,8 @@ def anchor(
 
     if held is not None and held in index and camera is not None:
         candidates = _update_held(result, index[held], candidates, camera, cfg, step)
+    if placed is not None and placed in index and placed != held:
+        candidates = _update_placed(result, index[placed], candidates, cfg, step)
 
     view = (camera, intrinsics) if camera is not None and intrinsics is not None else None
     truncated = {c.index for c in candidates if view is not None and touches_border(c.detection.bbox, view[1])}
@@ -281,6 +291,23 @@ def _update_held(
     )
     dropped = {c.index for c in near}
     return [c for c in candidates if c.index not in dropped]
+
+
+def _update_placed(result: list[ObjectBelief], placed_idx: int, candidates: list[_Candidate], cfg: AnchoringConfig,
+                   step: int) -> list[_Candidate]:
+    placed = result[placed_idx]
+    others = [o for k, o in enumerate(result) if k != placed_idx and o.cls == placed.cls]
+    near = [c for c in candidates
+            if c.detection.cls == placed.cls and math.dist(c.position, placed.position) <= cfg.placed_reach
+            and not any(math.dist(c.position, o.position) <= cfg.merge_distance for o in others)]
+    if not near:
+        return candidates
+    best = min(near, key=lambda c: (math.dist(c.position, placed.position), c.index))
+    result[placed_idx] = replace(
+        placed, position=best.position, bounds=best.bounds, size=size_of(best.bounds), sightings=placed.sightings + 1,
+        last_seen=step, bbox=best.detection.bbox, seen_now=True, score=max(placed.score, best.detection.score),
+    )
+    return [c for c in candidates if c.index != best.index]
 
 
 def _refresh(obj: ObjectBelief, cand: _Candidate, step: int, confirm: bool) -> ObjectBelief:

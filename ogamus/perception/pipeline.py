@@ -136,6 +136,7 @@ class PerceptionPipeline:
             detections, [p.position if p else None for p in places], [p.size if p else None for p in places],
             moved, observation.step, bounds=[p.bounds if p else None for p in places], config=cfg.anchoring,
             held=effect.holding, camera=observation.pose, intrinsics=observation.intrinsics,
+            placed=None if effect.placed is None else effect.placed[0],
         )
         predictions = self._predict(observation, belief, objects)
         probabilities, state = update_state(belief, objects, predictions, effect, cfg.state,

@@ -31,6 +31,27 @@ def test_a_put_is_aimed_clear_of_what_stands_there_then_straight_above_the_face_
     assert aim(ActionKind.PICK_UP, plate, seen) == plate.position
 
 
+def test_furniture_beside_a_table_does_not_crowd_its_surface() -> None:
+    """Chairs round a table: their boxes reach over it from below, they do not stand on it."""
+    table = ObjectBelief("diningtable_0", "diningtable", (1.0, 0.0, 0.3), (2.0, 1.6, 0.76), 8, 0.9, 0, 5,
+                         bounds=((0.0, -0.8, 0.0), (2.0, 0.8, 0.76)))
+    plate = ObjectBelief("plate_0", "plate", (1.05, 0.05, 0.76), (0.24, 0.24, 0.02), 9, 0.9, 0, 5,
+                         bounds=((0.93, -0.07, 0.75), (1.17, 0.17, 0.77)))
+    chairs = [ObjectBelief(f"chair_{k}", "chair", (cx, 0.0, 0.4), (1.0, 1.6, 0.58), 9, 0.9, 0, 5,
+                           bounds=((cx - 0.5, -0.8, 0.25), (cx + 0.5, 0.8, 0.83))) for k, cx in enumerate((0.5, 1.5))]
+    point = aim(ActionKind.PUT, table, belief([table, plate, *chairs]))
+    assert point[2] == pytest.approx(0.75)
+    assert math.hypot(max(0.93 - point[0], 0.0, point[0] - 1.17), max(-0.07 - point[1], 0.0, point[1] - 0.17)) >= 0.1
+
+
+def test_a_put_into_a_cup_aims_at_its_middle_not_its_near_rim() -> None:
+    cup = ObjectBelief("cup_0", "cup", (0.19, 0.83, 1.0), (0.08, 0.08, 0.1), 30, 0.9, 0, 5,
+                       bounds=((0.14, 0.87, 0.92), (0.22, 0.95, 1.02)))
+    first, second = (aim(ActionKind.PUT, cup, belief([cup]), attempt) for attempt in range(2))
+    assert first == pytest.approx((0.18, 0.91, 1.01))
+    assert second == pytest.approx((0.19, 0.83, 1.01))  # the retry: straight above the seen face
+
+
 def camera_distance(radius: float, camera_height: float, obj: ObjectBelief) -> float:
     return math.hypot(radius, camera_height - obj.position[2])
 

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from types import SimpleNamespace
 from typing import Any
 
-from ogamus.agent.compiler import approach_radius, pickup_doubt
+from ogamus.agent.compiler import approach_radius, outnumbered_by, pickup_doubt
 from ogamus.agent.config import AgentConfig, ExecutiveConfig
 from ogamus.agent.executive import Executive
 from ogamus.agent.replanning import signature
@@ -67,6 +67,39 @@ def test_a_target_seen_far_more_often_as_another_small_thing_is_in_doubt() -> No
     assert "also seen as cup_0" in pickup_doubt("cellphone_0", belief([PHONE, unseen_cup]))
     as_often = thing("cup_0", "cup", 4, (102, 121, 121, 131), position=(1.03, 0.02, 0.5))
     assert pickup_doubt("cellphone_0", belief([PHONE, as_often])) == ""
+
+
+def test_a_thing_believed_on_another_is_not_that_other_seen_twice() -> None:
+    fork = thing("fork_0", "fork", 9, (100, 120, 120, 130))
+    plate = thing("plate_1", "plate", 22, (95, 115, 130, 135), position=(1.04, 0.0, 0.5))
+    assert "also seen as plate_1" in pickup_doubt("fork_0", belief([fork, plate]))
+    assert pickup_doubt("fork_0", belief([fork, plate], Atom("on", ("fork_0", "plate_1")))) == ""
+    egg = thing("egg_0", "egg", 6, (100, 120, 110, 130))
+    bowl = thing("bowl_0", "bowl", 20, (95, 115, 120, 135), position=(1.05, 0.0, 0.5))
+    assert pickup_doubt("egg_0", belief([egg, bowl], Atom("inside", ("egg_0", "bowl_0")))) == ""
+
+
+def test_furniture_is_outnumbered_only_by_furniture() -> None:
+    shelf = thing("shelf_0", "shelf", 4, (40, 100, 120, 200), position=(2.0, 1.0, 0.4))
+    chair = thing("chair_1", "chair", 9, (41, 101, 121, 201), position=(2.03, 1.0, 0.42))  # 9 > 1.5 x 4
+    book = thing("book_0", "book", 30, (60, 110, 80, 120), position=(2.0, 1.02, 0.4))  # a small thing on it
+    assert outnumbered_by(shelf, belief([shelf, book])) is None
+    rival = outnumbered_by(shelf, belief([shelf, book, chair]))
+    assert rival is not None and rival.id == "chair_1"
+    assert outnumbered_by(chair, belief([shelf, book, chair])) is None
+
+
+def test_plans_leave_out_an_outnumbered_symbol_unless_held() -> None:
+    rules = ExecutiveConfig(plan_outnumbered=True)
+    spec = EpisodeSpec("outnumbered", "on", SceneSpec("bedroom", 1), GOAL, "on", (0.0, 0.0, 0.0), 0.0)
+    check = Executive(AgentConfig(executive=rules), PLANNERS.create("fast-downward"), load_domain("on"),
+                      Goal.parse(GOAL), spec)
+    bed = thing("bed_0", "bed", 9, (0, 150, 224, 224), position=(3.0, 0.0, 0.3))
+    seen = belief([PHONE, CUP_THERE, bed])
+    assert [o.id for o in check.relevant(seen)] == ["bed_0"]
+    held = Belief(step=5, objects=seen.objects, state=seen.state, holding="cellphone_0")
+    assert [o.id for o in check.relevant(held)] == ["cellphone_0", "bed_0"]
+    assert [o.id for o in episode().relevant(seen)] == ["cellphone_0", "bed_0"]  # the rule is off by default
 
 
 def pickup_routine(target: str) -> Routine:

@@ -120,3 +120,19 @@ def test_what_an_inspection_opened_is_closed_once_looked_into() -> None:
         other.exploration.receptacle_to_inspect(closed, observation(), other.confirmed(closed), {"creditcard"})
         again = other.exploration.routine(opened, observation(), other.confirmed(opened), missing)
         assert "close" not in again.label
+
+
+SINK = furniture("sink_0", "sink", (2.0, -0.4, 0.0), (2.6, 0.4, 1.15))  # 2.3 m away
+
+
+def test_a_known_host_of_a_missing_class_that_every_such_host_holds_is_inspected_first() -> None:
+    """Every sink of the training scenes holds a basin: with the basin missing and a sink known, the sink is
+    looked at before the explorer's next frontier, once; a class found on some sofas only waits."""
+    check = episode()
+    seen = belief([BIN, SOFA, SINK])
+    routine = check.exploration.certain_host(seen, observation(), check.confirmed(seen), {"sinkbasin"})
+    assert routine is not None and routine.label == "explore: inspect sink_0" and routine.step is None
+    assert check.exploration.certain_host(seen, observation(), check.confirmed(seen), {"sinkbasin"}) is None
+    assert check.exploration.certain_host(seen, observation(), check.confirmed(seen), {"creditcard"}) is None
+    with pytest.raises(ConfigError, match="inspect_certain"):
+        ExecutiveConfig(inspect_certain=0.0)

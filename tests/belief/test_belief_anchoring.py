@@ -138,6 +138,25 @@ def test_a_placed_object_rests_on_its_target_point() -> None:
     assert placed[0].position == pytest.approx((2.0, 1.0, 0.8))
 
 
+def test_a_placed_object_that_came_to_rest_elsewhere_takes_its_detection_there() -> None:
+    """A bowl aimed at a dresser's edge fell onto the bed by it: the put object is where it is seen next, not a
+    new symbol beside the old one left at the aimed point."""
+    objects = anchor([_det("bowl")], [(0.3, 0.0, 1.2)], [SMALL], (), 0)
+    placed = follow_manipulation(objects, holding=None, placed=("bowl_0", (1.23, 1.07, 0.82)),
+                                 camera=Pose(0, 0, 1.5, 0, 0))
+    landed = (1.31, 0.93, 0.6)
+    seen = anchor([_det("bowl")], [landed], [SMALL], placed, 31, placed="bowl_0")
+    assert [(o.id, o.position, o.sightings, o.seen_now) for o in seen] == [("bowl_0", landed, 2, True)]
+    without = anchor([_det("bowl")], [landed], [SMALL], placed, 31)
+    assert [o.id for o in without] == ["bowl_0", "bowl_1"]
+    # another bowl standing there already is that bowl, and one far away is another bowl
+    other = anchor([_det("bowl")], [landed], [SMALL], (*placed, *_one("bowl", (1.33, 0.95, 0.6), placed)[1:]), 31,
+                   placed="bowl_0")
+    assert [(o.id, o.sightings) for o in other] == [("bowl_0", 1), ("bowl_1", 2)]
+    far = anchor([_det("bowl")], [(2.5, 1.0, 0.8)], [SMALL], placed, 31, placed="bowl_0")
+    assert [o.id for o in far] == ["bowl_0", "bowl_1"]
+
+
 def test_confirmed_needs_two_sightings_by_default() -> None:
     objects = _one("apple", (1.0, 0.0, 0.8))
     objects = _one("mug", (0.0, 0.0, 0.8), objects)
