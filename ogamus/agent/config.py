@@ -71,8 +71,9 @@ class ExecutiveConfig:
     # than it (a credit card at the far end of a sofa looked at from its middle was never seen); 0: once
     inspect_span: float = 1.2
     # leave out of plans and inspections a goal-class symbol that another class's symbol outnumbers at the same
-    # place (``outnumbered_by``), until its own sightings catch up; the PickUp check above waits instead
-    plan_outnumbered: bool = False
+    # place (``outnumbered_by``), until its own sightings catch up (a book seen twice as a mug drew 72 approach
+    # steps); the PickUp check above looks again instead
+    plan_outnumbered: bool = True
     # close what an inspection opened once its inside was seen and the small goal objects are still missing
     close_after_look: bool = True
 

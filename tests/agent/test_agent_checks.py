@@ -90,7 +90,7 @@ def test_furniture_is_outnumbered_only_by_furniture() -> None:
 
 
 def test_plans_leave_out_an_outnumbered_symbol_unless_held() -> None:
-    rules = ExecutiveConfig(plan_outnumbered=True)
+    rules = ExecutiveConfig()
     spec = EpisodeSpec("outnumbered", "on", SceneSpec("bedroom", 1), GOAL, "on", (0.0, 0.0, 0.0), 0.0)
     check = Executive(AgentConfig(executive=rules), PLANNERS.create("fast-downward"), load_domain("on"),
                       Goal.parse(GOAL), spec)
@@ -99,7 +99,9 @@ def test_plans_leave_out_an_outnumbered_symbol_unless_held() -> None:
     assert [o.id for o in check.relevant(seen)] == ["bed_0"]
     held = Belief(step=5, objects=seen.objects, state=seen.state, holding="cellphone_0")
     assert [o.id for o in check.relevant(held)] == ["cellphone_0", "bed_0"]
-    assert [o.id for o in episode().relevant(seen)] == ["cellphone_0", "bed_0"]  # the rule is off by default
+    off = Executive(AgentConfig(executive=ExecutiveConfig(plan_outnumbered=False)), PLANNERS.create("fast-downward"),
+                    load_domain("on"), Goal.parse(GOAL), spec)
+    assert [o.id for o in off.relevant(seen)] == ["cellphone_0", "bed_0"]
 
 
 def pickup_routine(target: str) -> Routine:
