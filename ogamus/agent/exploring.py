@@ -208,9 +208,7 @@ class Exploration:
         known (or each was inspected)."""
         if not missing:
             return None
-        if self._priors is None:
-            self._priors = load_priors()
-        priors = self._priors
+        priors = self.priors()
         pose = observation.pose
         hosts = [
             o for o in confirmed
@@ -223,12 +221,16 @@ class Exploration:
         nearest = min(hosts, key=lambda o: (math.dist(o.position[:2], (pose.x, pose.y)), o.id))
         return self._inspect(nearest.id, self._closed(nearest, belief), belief)
 
+    def priors(self) -> SemanticPriors:
+        """The shipped semantic priors, read on first use."""
+        if self._priors is None:
+            self._priors = load_priors()
+        return self._priors
+
     def host_likelihood(self, host: str, classes: Iterable[str]) -> float:
         """How likely a ``host`` holds one of ``classes``, relative to each class's likeliest host type (1.0:
         the likeliest), from the semantic priors' training-scene counts."""
-        if self._priors is None:
-            self._priors = load_priors()
-        priors = self._priors
+        priors = self.priors()
         best = 0.0
         for cls in classes:
             if cls not in self._likeliest:

@@ -285,10 +285,7 @@ def _update_held(
     if not near:
         return candidates
     best = min(near, key=lambda c: (math.dist(c.position, camera.position), c.index))
-    result[held_idx] = replace(
-        held_obj, position=best.position, bounds=best.bounds, size=size_of(best.bounds), last_seen=step,
-        bbox=best.detection.bbox, seen_now=True, score=max(held_obj.score, best.detection.score),
-    )
+    result[held_idx] = _moved_to(held_obj, best, step, held_obj.sightings)
     dropped = {c.index for c in near}
     return [c for c in candidates if c.index not in dropped]
 
@@ -303,11 +300,15 @@ def _update_placed(result: list[ObjectBelief], placed_idx: int, candidates: list
     if not near:
         return candidates
     best = min(near, key=lambda c: (math.dist(c.position, placed.position), c.index))
-    result[placed_idx] = replace(
-        placed, position=best.position, bounds=best.bounds, size=size_of(best.bounds), sightings=placed.sightings + 1,
-        last_seen=step, bbox=best.detection.bbox, seen_now=True, score=max(placed.score, best.detection.score),
-    )
+    result[placed_idx] = _moved_to(placed, best, step, placed.sightings + 1)
     return [c for c in candidates if c.index != best.index]
+
+
+def _moved_to(obj: ObjectBelief, cand: _Candidate, step: int, sightings: int) -> ObjectBelief:
+    """``obj`` where ``cand`` saw it: position and box replaced, not averaged (it was moved)."""
+    return replace(obj, position=cand.position, bounds=cand.bounds, size=size_of(cand.bounds), sightings=sightings,
+                   last_seen=step, bbox=cand.detection.bbox, seen_now=True,
+                   score=max(obj.score, cand.detection.score))
 
 
 def _refresh(obj: ObjectBelief, cand: _Candidate, step: int, confirm: bool) -> ObjectBelief:
