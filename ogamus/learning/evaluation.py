@@ -93,6 +93,11 @@ class PerceptionReport:
             else:
                 rows.append(f"{name:<12} " + " ".join(
                     f"{d[p]['precision']:>9.3f} {d[p]['recall']:>9.3f} {d[p]['truth']:>6}" for p in PREDICATES))
+                wrong = {c: k for c, k in d["open"].get("per_class", {}).items()
+                         if k["true_positives"] < max(k["predicted"], k["truth"])}
+                if wrong:
+                    rows.append(" " * 13 + "open, classes with errors (found/true, claimed): " + ", ".join(
+                        f"{c} {k['true_positives']}/{k['truth']}, {k['predicted']}" for c, k in wrong.items()))
         return "\n".join(rows)
 
 
@@ -167,6 +172,7 @@ def evaluate_predictors(episodes: Sequence[Sequence[Observation]], names: Sequen
         capture = _Capture(predictor)
         pipeline = PerceptionPipeline(DETECTORS.create("gt"), capture)
         counts = {p: AtomCounts() for p in PREDICATES}
+        open_by_class: dict[str, AtomCounts] = {}
         for frames in episodes:
             belief = Belief()
             for obs in frames:
@@ -181,7 +187,14 @@ def evaluate_predictors(episodes: Sequence[Sequence[Observation]], names: Sequen
                              and a.args and all(x in seen for x in a.args)}
                 for p in PREDICATES:
                     counts[p].add({a for a in predicted if a.predicate == p}, {a for a in truth if a.predicate == p})
-        out[name] = {p: c.to_dict() for p, c in counts.items()}
+                classes = {o.id: o.cls for o in belief.objects}
+                for cls in {classes[a.args[0]] for a in predicted | truth if a.predicate == "open"}:
+                    open_by_class.setdefault(cls, AtomCounts()).add(
+                        {a for a in predicted if a.predicate == "open" and classes[a.args[0]] == cls},
+                        {a for a in truth if a.predicate == "open" and classes[a.args[0]] == cls})
+        result: dict[str, Any] = {p: c.to_dict() for p, c in counts.items()}
+        result["open"] = {**result["open"], "per_class": {c: k.to_dict() for c, k in sorted(open_by_class.items())}}
+        out[name] = result
     return out
 
 

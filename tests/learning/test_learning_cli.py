@@ -55,6 +55,10 @@ def test_eval_perception_puts_every_plugin_in_one_table(recordings: dict[str, Pa
     oracle = report.predictors["gt"]
     assert oracle["on"]["truth"] > 0 and oracle["on"]["precision"] == oracle["on"]["recall"] == 1.0
     assert oracle["open"]["precision"] == oracle["open"]["recall"] == 1.0
+    for predictor in ("gt", "geometric", "learned"):  # per-class open counts partition the totals
+        opened = report.predictors[predictor]["open"]
+        for key in ("true_positives", "predicted", "truth"):
+            assert sum(c[key] for c in opened["per_class"].values()) == opened[key]
     assert set(report.predictors["geometric"]) == {"open", "on", "inside"}
     assert "learned" in report.table()
     missing = evaluate_perception(files, detectors=["learned"], predictors=["gt"],
