@@ -46,9 +46,10 @@ class ActionCompiler:
         if target is None:
             return Routine(label, step, RoutineKind.PRIMITIVE)  # nothing to do in the world: effects are symbolic
         # a small thing is approached nearer, to be detected; once that failed (no path into the small disk
-        # round a phone in a counter's corner), from as far as close_to allows
+        # round a phone in a counter's corner), from as far as close_to allows. Inspections too: a bowl, a cup
+        # seen in the middle of a dining table are already detected, and no stand lies within the small disk
         radius = approach_radius(target, camera_height, self.approach_distance, exploring, self.config,
-                                 small=target.id not in self.ledger.failed_from)
+                                 small=not exploring and target.id not in self.ledger.failed_from)
         goal = NavigationGoal(target.position[0], target.position[1], radius, face=target.position)
         # after a failure or an arrival without the object in view, try from another side: what hid the object
         # or kept it out of reach may not be there

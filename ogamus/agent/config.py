@@ -54,10 +54,11 @@ class ExecutiveConfig:
     # metres: a receptacle in view this near counts as looked at closely (a goal-directed explorer expects
     # less on it); close_to holds within 1.5 m
     near_view: float = 1.5
-    # low-level actions a plan step's approach to an object may take without its path getting 0.25 m shorter
-    # before the object is blamed and the agent turns to another instance or to
-    # exploring: an instance the agent circles round, out of reach on the current map, may not cost the
-    # episode its budget. (A flat cap of 45 actions per approach gave up a tomato that a long detour reached.)
+    # low-level actions an approach may take without its path getting 0.25 m shorter before it is given up
+    # (its object blamed, an exploration goal marked unreachable) and the agent turns to another instance or
+    # to exploring: a place the agent circles round, out of reach on the current map, may not cost the
+    # episode its budget. Inspections and frontiers too: one bowl's inspection took 75 steps of circling a
+    # table. (A flat cap of 45 actions per approach gave up a tomato that a long detour reached.)
     steps_without_progress: int = 30
     # inspections while a small goal object is missing, once no frontier is left: only furniture whose type
     # holds a missing class with at least this fraction of the chance of the class's likeliest host type

@@ -217,8 +217,7 @@ class Executive:
                 self.routine = self.next_routine(belief, observation)
             routine = self.routine
             action = self.routine_action(routine, belief, observation)
-            if action is not None and routine.step is not None and routine.target_id is not None \
-                    and self._stalled(routine):
+            if action is not None and self._circling(routine):
                 self.give_up(routine, f"{routine.stalled} steps without getting nearer")
                 continue
             if action is not None:
@@ -243,6 +242,11 @@ class Executive:
                     plans.last_signature = current
         self.step_kind = "recover"
         return Action(ActionKind.ROTATE_LEFT), plans.record("idle: turning to look around", replanned)
+
+    def _circling(self, routine: Routine) -> bool:
+        """Whether ``routine`` navigates (a plan step's approach, an inspection, a frontier) and has
+        ``_stalled``: to be given up, its target blamed or its exploration goal marked unreachable."""
+        return routine.goal is not None and self._stalled(routine)
 
     def _stalled(self, routine: Routine) -> bool:
         """Whether ``routine``'s approach has gone ``steps_without_progress`` actions without shortening the

@@ -129,6 +129,7 @@ class Navigator:
     def __init__(self, config: NavigatorConfig | None = None) -> None:
         self.config = config if config is not None else NavigatorConfig()
         self._cache: tuple[tuple[Any, ...], list[Cell] | None] | None = None
+        self._blocked_from: set[tuple[int, int]] = set()  # positions (cm) a MoveAhead failed from
 
     def next_action(self, grid_map: OccupancyMap, pose: Pose, goal: NavigationGoal) -> Action | None:
         """The next action towards ``goal``; None once the goal region is reached (and faced).
@@ -145,23 +146,30 @@ class Navigator:
         cfg = self.config
         here = (pose.x, pose.y)
         if self.reached(pose, goal):
-            if goal.face is not None:
-                turns = face_target(pose, goal.face, cfg)
-                if turns:
-                    return NavigationStep(NavStatus.FACING, turns[0], "turning to face the goal")
-            return NavigationStep(NavStatus.REACHED, None, "in the goal region")
+            return self._arrived(pose, goal, "in the goal region")
         cells = self._plan_cells(grid_map, here, goal)
         if cells is None:
             return NavigationStep(NavStatus.UNREACHABLE, None, _unreachable_reason(grid_map, here, goal, cfg))
         waypoints = [grid_map.cell_to_world(c) for c in cells]
         waypoints[0] = here
         if len(waypoints) == 1:  # standing in a goal cell but just outside the radius: head for the point
+            if _position_key(pose) in self._blocked_from:
+                # a step from here was blocked: the obstacle lies between the agent and the point (a bowl
+                # 0.71 m away across a table's edge took twelve blocked steps): as near as it gets
+                return self._arrived(pose, goal, "in a goal cell, the way to the point blocked")
             waypoints.append(goal.point)
         trav = grid_map.traversable(cfg.unknown_is_free, free_around=here)
         target = self._lookahead(grid_map, trav, waypoints)
         action, reason = self._steer(grid_map, trav, pose, target)
         status = NavStatus.MOVING if action is not None else NavStatus.UNREACHABLE
         return NavigationStep(status, action, reason, tuple(waypoints), target)
+
+    def _arrived(self, pose: Pose, goal: NavigationGoal, reason: str) -> NavigationStep:
+        if goal.face is not None:
+            turns = face_target(pose, goal.face, self.config)
+            if turns:
+                return NavigationStep(NavStatus.FACING, turns[0], "turning to face the goal")
+        return NavigationStep(NavStatus.REACHED, None, reason)
 
     def reached(self, pose: Pose, goal: NavigationGoal) -> bool:
         """Within the goal radius (at least ``goal_tolerance``), horizontally."""
@@ -180,6 +188,7 @@ class Navigator:
         point = (pose.x + self.config.collision_distance * math.cos(yaw),
                  pose.y + self.config.collision_distance * math.sin(yaw))
         grid_map.mark_blocked(*point)
+        self._blocked_from.add(_position_key(pose))
         return point
 
     # ------------------------------------------------------------------ internals
@@ -265,6 +274,11 @@ class Navigator:
         left = (heading - current) % n
         kind = ActionKind.ROTATE_LEFT if left <= n - left else ActionKind.ROTATE_RIGHT
         return Action(kind), reason
+
+
+def _position_key(pose: Pose) -> tuple[int, int]:
+    """The agent's position to the centimetre: a blocked MoveAhead leaves it where it was."""
+    return (round(pose.x * 100.0), round(pose.y * 100.0))
 
 
 def goal_region(

@@ -194,6 +194,23 @@ def test_an_exploration_opening_approaches_afresh_even_where_close_to_and_viewin
     assert routine.goal.radius > approach_radius(BOX, check.camera_height, limit)
 
 
+def test_a_small_receptacle_is_inspected_from_the_usual_distance_and_approached_near_only_to_act() -> None:
+    """A bowl in the middle of a dining table cannot be stood 0.7 m from: its inspections circled the table
+    30 steps each, bowl after cup after mug. Inspected from as far as close_to allows (its contents show
+    from there); a plan step that acts on it still comes near, where the small thing is detected."""
+    check = episode()
+    bowl = ObjectBelief("bowl_0", "bowl", (2.0, 0.0, 0.8), (0.15, 0.15, 0.06), 9, 0.9, 0, 5,
+                        bounds=((1.93, -0.07, 0.77), (2.07, 0.07, 0.83)))
+    seen = belief([bowl])
+    inspect = check.compiler.compile(PlanStep("inspect", ("bowl_0",)), seen, standing_at=check.pose,
+                                     camera_height=check.camera_height, approach_ended=None, exploring=True)
+    pickup = compiled(check, PlanStep("pickup", ("bowl_0",)), seen)
+    assert inspect.goal is not None and pickup.goal is not None
+    assert pickup.goal.radius == check.rules.small_approach
+    assert inspect.goal.radius == approach_radius(bowl, check.camera_height, check.config.approach_distance,
+                                                  exploring=True, small=False) > check.rules.small_approach
+
+
 def test_a_dropped_plan_is_planned_again_when_an_exploration_goal_ends() -> None:
     """Exploration goals follow one another inside one step, so the agent is never idle at its start: a plan
     given up on (an approach that found no path once) was not planned again while the agent explored."""

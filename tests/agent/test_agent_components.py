@@ -284,6 +284,28 @@ def test_an_approach_whose_path_stops_getting_shorter_is_given_up_after_the_conf
     assert not executive._stalled(routine)
 
 
+def test_inspections_and_frontiers_that_circle_are_given_up_as_approaches_are() -> None:
+    """An exploration routine has no plan step; circling a table to inspect a bowl took 75 steps before the
+    rule counted exploration too."""
+    from ogamus.agent.executive import Executive
+    from ogamus.agent.routines import Routine, RoutineKind
+    from ogamus.core.types import NavigationRecord
+    from ogamus.mapping import NavigationGoal
+
+    goal = Goal.parse("(exists (?o1 - tomato ?o2 - pot) (on ?o1 ?o2))")
+    spec = EpisodeSpec("stall-test", "on", SceneSpec("kitchen", 0), str(goal), "on", (0.0, 0.0, 0.0), 0.0)
+    executive = Executive(AgentConfig(executive=ExecutiveConfig(steps_without_progress=3)),
+                          PLANNERS.create("fast-downward"), load_domain("on"), goal, spec)
+    inspect = Routine("explore: inspect bowl_1", None, RoutineKind.NAVIGATE, goal=NavigationGoal(1.0, 0.0, 0.7),
+                      target_id="bowl_1")
+    frontier = Routine("explore: go to (3.00, 0.00)", None, RoutineKind.NAVIGATE, goal=NavigationGoal(3.0, 0.0))
+    looking = Routine("explore: look around", None, RoutineKind.LOOK_AROUND)
+    for routine, target in ((inspect, "bowl_1"), (frontier, None)):
+        executive.navigation = NavigationRecord(path=((0.0, 0.0), (2.0, 0.0)), target_id=target)
+        assert [executive._circling(routine) for _ in range(4)] == [False, False, False, True]
+    assert not any(executive._circling(looking) for _ in range(5))  # nothing to get nearer to
+
+
 def test_a_small_thing_whose_near_approach_failed_is_approached_from_farther() -> None:
     from ogamus.agent.compiler import approach_radius
 

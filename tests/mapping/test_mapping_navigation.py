@@ -230,6 +230,29 @@ def test_a_move_that_failed_is_not_tried_again_from_the_same_pose(seed: int) -> 
     assert len(set(failed)) == len(failed), sorted(failed)
 
 
+def test_a_goal_cell_whose_way_to_the_point_is_blocked_counts_as_arrived() -> None:
+    """Standing in a cell of the goal region just outside its radius, the navigator heads for the goal point;
+    when that step is blocked (the point lies on a table), it is as near as it gets: arrived, not a retry
+    (a bowl 0.71 m away across a table's edge took the household agent twelve blocked steps in a row)."""
+    truth, origin = grid_world(61, RES)
+    fill(truth, origin, RES, (0.4, -0.6, 1.4, 0.6), OCCUPIED)
+    grid = map_of(truth.copy(), origin)
+    agent = KinematicAgent(truth, origin, pose=Pose(0.05, 0.01, 1.5, 0.0, 30.0))
+    goal = NavigationGoal(0.75, 0.0, 0.7)
+    assert math.dist((agent.pose.x, agent.pose.y), goal.point) > goal.radius  # outside, in a goal cell
+    navigator = Navigator()
+    failed = 0
+    for steps in range(20):
+        decision = navigator.decide(grid, agent.pose, goal)
+        if decision.action is None:
+            break
+        if not agent.step(decision.action):
+            failed += 1
+            navigator.on_move_failed(grid, agent.pose)
+    assert decision.status is NavStatus.REACHED and decision.reason.startswith("in a goal cell")
+    assert failed == 1 and steps <= 4
+
+
 def test_a_gap_the_inflation_closes_is_squeezed_through() -> None:
     """A 0.4 m door for an agent 0.36 m wide: on 0.1 m cells the full 0.2 m inflation closes it, and the
     navigator plans once more with ``MapConfig.squeeze_radius``."""
