@@ -241,16 +241,17 @@ def test_a_goal_cell_whose_way_to_the_point_is_blocked_counts_as_arrived() -> No
     goal = NavigationGoal(0.75, 0.0, 0.7)
     assert math.dist((agent.pose.x, agent.pose.y), goal.point) > goal.radius  # outside, in a goal cell
     navigator = Navigator()
-    failed = 0
-    for steps in range(20):
+    failed = acted = 0
+    for _ in range(20):
         decision = navigator.decide(grid, agent.pose, goal)
         if decision.action is None:
             break
+        acted += 1
         if not agent.step(decision.action):
             failed += 1
             navigator.on_move_failed(grid, agent.pose)
     assert decision.status is NavStatus.REACHED and decision.reason.startswith("in a goal cell")
-    assert failed == 1 and steps <= 4
+    assert failed == 1 and acted <= 4
 
 
 def test_a_gap_the_inflation_closes_is_squeezed_through() -> None:
