@@ -188,14 +188,22 @@ def evaluate_predictors(episodes: Sequence[Sequence[Observation]], names: Sequen
                 for p in PREDICATES:
                     counts[p].add({a for a in predicted if a.predicate == p}, {a for a in truth if a.predicate == p})
                 classes = {o.id: o.cls for o in belief.objects}
-                for cls in {classes[a.args[0]] for a in predicted | truth if a.predicate == "open"}:
-                    open_by_class.setdefault(cls, AtomCounts()).add(
-                        {a for a in predicted if a.predicate == "open" and classes[a.args[0]] == cls},
-                        {a for a in truth if a.predicate == "open" and classes[a.args[0]] == cls})
+                claimed, real = _open_by_class(predicted, classes), _open_by_class(truth, classes)
+                for cls in claimed.keys() | real.keys():
+                    open_by_class.setdefault(cls, AtomCounts()).add(claimed.get(cls, set()), real.get(cls, set()))
         result: dict[str, Any] = {p: c.to_dict() for p, c in counts.items()}
         result["open"] = {**result["open"], "per_class": {c: k.to_dict() for c, k in sorted(open_by_class.items())}}
         out[name] = result
     return out
+
+
+def _open_by_class(atoms: set[Atom], classes: Mapping[str, str]) -> dict[str, set[Atom]]:
+    """The ``open`` atoms among ``atoms``, grouped by their object's class."""
+    grouped: dict[str, set[Atom]] = {}
+    for a in atoms:
+        if a.predicate == "open":
+            grouped.setdefault(classes[a.args[0]], set()).add(a)
+    return grouped
 
 
 def evaluate_perception(files: Sequence[Path], *, detectors: Sequence[str] | None = None,
