@@ -2,8 +2,9 @@
 
 Contract (what the state update does with the answer, see ``ogamus.belief.state``):
 
-* ``belief`` is the previous belief; ``objects`` are the objects anchored in this frame. Atoms use
-  the ids of ``objects``; probabilities are in [0, 1].
+* ``belief`` is the previous belief, but for ``belief.holding``: what the agent holds after this frame's
+  action (an object just put down is held no more); ``objects`` are the objects anchored in this frame.
+  Atoms use the ids of ``objects``; probabilities are in [0, 1].
 * Return a probability for every atom **you have evidence about at this step**. An atom you leave
   out keeps its previous value (the memory of objects out of view). To retract a believed atom,
   return it with a low probability.

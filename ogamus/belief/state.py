@@ -21,7 +21,11 @@ Policy, per kind of predicate (``ogamus.belief.vocabulary``):
 object is ``action.object_id`` when it names a known object of the right kind, else the nearest
 plausible object to the target point (distance to its estimated box, within ``effect_radius``).
 
-**Conflicts**: at the step of the effect, the effect wins over any prediction. Afterwards the atom
+**Conflicts**: at the step of the effect, the effect wins over any prediction, with one exception: a
+just-put object that this step's predictor sees resting on or in something else with ``p >= 1 - epsilon``
+(and not confidently on or in what the Put named) rests there. The Put lands on the receptacle nearest its
+point, not necessarily the symbol it named: a kettle put on a counter symbol that was a burner seen as a
+counter stood on the burner, and the effect alone had the agent stop on a goal it had not reached. Afterwards the atom
 is an ordinary memory atom, so by the rule above it persists through uncertain predictions and
 while the object is out of view, and is overturned only by a confident contrary prediction (for
 example, a fridge believed open after ``Open`` stays open until a predictor says ``open`` with
@@ -170,9 +174,19 @@ def update_state(
     def known(atom: Atom) -> bool:
         return all(arg in ids for arg in atom.args)
 
+    put = effect.placed[0] if effect.placed is not None else None
+
+    def seen_resting(atom: Atom) -> bool:  # the just-put object, seen this step confidently on or in something
+        return (put is not None and atom.predicate in SUPPORT and atom.args[:1] == (put,)
+                and predictions.get(atom, 0.0) >= high)
+
+    elsewhere = any(seen_resting(a) and a not in effect.added for a in predictions)
+    added = frozenset(a for a in effect.added if not (elsewhere and a.predicate in SUPPORT and not seen_resting(a)))
+
     def overturned(atom: Atom) -> bool:
         return atom in effect.deleted or (
             atom.predicate in SUPPORT and effect.released is not None and atom.args[:1] == (effect.released,)
+            and not seen_resting(atom)
         )
 
     memory = {a for a in (*old_p, *believed, *predictions) if is_memory(a.predicate) and known(a)}
@@ -184,12 +198,12 @@ def update_state(
         else:
             p = old_p.get(atom)
             holds = atom in believed
-        holds = (holds and not overturned(atom)) or atom in effect.added
+        holds = (holds and not overturned(atom)) or atom in added
         if p is not None and (holds or p >= cfg.keep_probability):
             probabilities[atom] = p
         if holds:
             state.add(atom)
-    state.update(a for a in effect.added if known(a))
+    state.update(a for a in added if known(a))
 
     for atom, p in predictions.items():
         if is_memory(atom.predicate) or not known(atom):

@@ -13,7 +13,9 @@ Order within a step:
 3. the effect of the last action resolved against the previous belief (``state.resolve_action_effect``),
    so the held object is known; the held object and a just-placed one are moved (``follow_manipulation``);
 4. ``anchor`` the placed detections to the belief objects;
-5. ``predictor.predict(observation, belief, objects)`` (checked: known ids, probabilities in [0, 1]);
+5. ``predictor.predict(observation, belief, objects)`` (checked: known ids, probabilities in [0, 1]), with
+   the previous belief holding what the agent holds after the action: an object just put down is judged
+   where it landed, in the very frame whose effect says where it was meant to go;
 6. ``update_state``: thresholding with epsilon, memory, action effects, derived atoms.
 """
 
@@ -138,7 +140,8 @@ class PerceptionPipeline:
             held=effect.holding, camera=observation.pose, intrinsics=observation.intrinsics,
             placed=None if effect.placed is None else effect.placed[0],
         )
-        predictions = self._predict(observation, belief, objects)
+        # the predictor judges the frame after the action: a just-put object rests on something again
+        predictions = self._predict(observation, replace(belief, holding=effect.holding), objects)
         probabilities, state = update_state(belief, objects, predictions, effect, cfg.state,
                                             cfg.anchoring.min_sightings)
         holding = effect.holding if any(o.id == effect.holding for o in objects) else None

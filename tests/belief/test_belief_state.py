@@ -14,6 +14,7 @@ from ogamus.core import (
     Vec3,
 )
 from ogamus.perception import PerceptionPipeline
+from ogamus.perception.detectors import DETECTORS
 from ogamus.perception.testing import SyntheticObject, synthetic_observation, three_object_room
 
 ON = Atom("on", ("apple_0", "diningtable_0"))
@@ -113,6 +114,54 @@ def test_action_effects_win_at_their_step_and_then_persist_until_contradicted() 
     assert Atom("manipulated", ("fridge_0",)) in _state({OPEN: 0.05}, believed)
     pick = ActionEffect(holding="apple_0", released="apple_0")
     assert ON not in _state({ON: 1.0}, Belief(state=frozenset({ON})), pick)  # picked up: on nothing
+
+
+PLATE = _obj("plate_0", "plate", (1.7, -0.15, 0.75), (1.95, 0.15, 0.78))
+ON_PLATE = Atom("on", ("apple_0", "plate_0"))
+
+
+def test_a_put_object_seen_resting_on_something_else_rests_there() -> None:
+    holding = Belief(objects=(*OBJECTS, PLATE), holding="apple_0")
+    put = ActionEffect(holding=None, added=frozenset({ON}), released="apple_0", placed=("apple_0", (1.8, 0.0, 0.8)))
+    with_plate = (*OBJECTS, PLATE)
+    # seen on the plate the Put did not name: the plate, not the meant table
+    seen = _state({ON_PLATE: 0.97, ON: 0.03}, holding, put, objects=with_plate)
+    assert ON_PLATE in seen and ON not in seen
+    assert ON_PLATE in _state({ON_PLATE: 0.97}, holding, put, objects=with_plate)  # the table not judged at all
+    # not seen (or not confidently) elsewhere: the effect wins, as at any effect's step
+    assert _state({}, holding, put, objects=with_plate) >= {ON}
+    unsure = _state({ON_PLATE: 0.8, ON: 0.1}, holding, put, objects=with_plate)
+    assert ON in unsure and ON_PLATE not in unsure
+    # seen confidently on what the Put named, too: the effect stands
+    assert ON in _state({ON: 0.95, ON_PLATE: 0.92}, holding, put, objects=with_plate)
+    # the old support of a just-picked object goes, whatever the predictor says
+    pick = ActionEffect(holding="apple_0", released="apple_0")
+    assert ON_PLATE not in _state({ON_PLATE: 1.0}, Belief(state=frozenset({ON_PLATE})), pick, objects=with_plate)
+
+
+def test_the_predictor_judges_a_just_put_object_where_it_landed() -> None:
+    """The predictor is asked with the belief's holding after the action: an object held until this frame's
+    Put is judged on where it is seen, not left out as the held object."""
+    asked: list[str | None] = []
+
+    class Recording:
+        requires_ground_truth = False
+
+        def predict(self, observation: Observation, belief: Belief, objects: object) -> dict[Atom, float]:
+            asked.append(belief.holding)
+            return {}
+
+    pipeline = PerceptionPipeline(DETECTORS.create("gt"), Recording())
+    room = three_object_room()
+    view = Pose(0.6, 0.0, 1.5, 0.0, 30.0)
+    put = synthetic_observation(room, view, step=3, last_action=Action(ActionKind.PUT, (1.8, 0.0, 0.76)),
+                                last_result=ActionResult.ok())
+    pipeline.step(put, Belief(objects=OBJECTS, holding="apple_0"))
+    pick = synthetic_observation(room, view, step=4, held="apple_a",
+                                 last_action=Action(ActionKind.PICK_UP, (1.8, 0.0, 0.8), "apple_0"),
+                                 last_result=ActionResult.ok())
+    pipeline.step(pick, Belief(objects=OBJECTS))
+    assert asked == [None, "apple_0"]
 
 
 def test_state_config_is_checked() -> None:
