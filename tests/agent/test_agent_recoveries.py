@@ -10,7 +10,7 @@ import pytest
 
 from ogamus.agent.agent import Agent, AgentConfig
 from ogamus.agent.testing import StepCollector
-from ogamus.core.types import ActionKind, EpisodeSpec, SceneSpec, StepRecord
+from ogamus.core.types import ActionKind, Atom, EpisodeSpec, SceneSpec, StepRecord
 from ogamus.eval.runner import run_episode
 from ogamus.sim import HouseholdEnv, SimConfig
 
@@ -47,9 +47,11 @@ def test_a_put_that_lands_on_something_else_is_seen_and_put_right(env: Household
     assert len(puts) == 2, "the phone is put twice: once on the pan, then on a free burner"
     first, second = (records[i].action.object_id for i in puts)
     assert first != second
+    # the frame after the first Put shows the phone on the pan: the goal is not believed, so no look, no Stop
     after_first = records[puts[0] + 1]
-    assert after_first.plan.subgoal == "looking where the put object landed"
-    assert records[puts[0] + 2].action.kind is not ActionKind.STOP  # perception said: not on the burner
+    assert Atom("on", ("cellphone_0", first)) not in after_first.belief.state
+    assert after_first.plan.subgoal == "(pickup cellphone_0)"
+    assert records[puts[1] + 1].plan.subgoal == "looking where the put object landed"
     assert records[puts[1] + 2].action.kind is ActionKind.STOP
 
 
