@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -12,7 +13,7 @@ from ogamus.agent.ledger import FailureLedger, Point
 from ogamus.agent.routines import Routine, RoutineKind, primitive_of
 from ogamus.belief.spatial import distance_to_bounds
 from ogamus.belief.vocabulary import SUPPORT
-from ogamus.core.classes import OPENABLE, PICKUPABLE
+from ogamus.core.classes import OPENABLE, PICKUPABLE, RECEPTACLE
 from ogamus.core.types import Action, ActionKind, Atom, Belief, ObjectBelief, Vec3
 from ogamus.mapping import NavigationGoal, OccupancyMap, reachable_mask
 from ogamus.planning import PlanStep
@@ -140,7 +141,7 @@ def approach_radius(target: ObjectBelief, camera_height: float, limit: float, ex
     return radius
 
 
-def pickup_doubt(target_id: str, belief: Belief, config: ExecutiveConfig = DEFAULTS) -> str:
+def pickup_doubt(target_id: str, belief: Belief, config: ExecutiveConfig = DEFAULTS, put_on: str | None = None) -> str:
     """Why a PickUp of ``target_id`` now might take another thing ('' when there is no doubt).
 
     PickUp takes whatever pickupable object lies at the aimed point, and a held object is out of view
@@ -150,22 +151,53 @@ def pickup_doubt(target_id: str, belief: Belief, config: ExecutiveConfig = DEFAU
     the detector gave that object once or twice. A target merely not detected in the current frame is no
     reason (a small thing looked down at from close by often is not)."""
     target = belief.object(target_id)
-    other = outnumbered_by(target, belief, config)
+    other = outnumbered_by(target, belief, config, put_on)
     if other is None:
         return ""
     return f"{target_id} is also seen as {other.id} ({other.sightings} sightings to {target.sightings})"
 
 
-def outnumbered_by(target: ObjectBelief, belief: Belief, config: ExecutiveConfig = DEFAULTS) -> ObjectBelief | None:
+def put_doubt(target_id: str, aimed: Vec3, belief: Belief,
+              part_of: Callable[[str, str], bool] = lambda part, host: False) -> str:
+    """Why a Put on ``target_id`` now might land on another thing ('' when there is no doubt).
+
+    A Put lands on whatever lies under the point aimed at. With the learned detector most wrong stops on the
+    validation `on` episodes were Puts on a symbol that the frame of the Put did not show, while other
+    furniture was seen at that point: a burner taken for a counter, a stretch of counter by the stove for a
+    sink, a sofa for a coffee table; the Put landed on what was there and its effect said the goal held.
+    Another symbol of the target's class seen there is no doubt (one thing seen apart), nor is a part of it
+    (``part_of(cls, target's cls)``: a bathtub's basin, which from close by is what shows), nor is a frame that
+    shows no receptacle at the point."""
+    target = belief.object(target_id)
+    if target.seen_now:
+        return ""
+    there = [o for o in belief.objects if o.seen_now and o.id != belief.holding and o.cls in RECEPTACLE
+             and o.bounds is not None and _over(o.bounds, aimed) and not part_of(o.cls, target.cls)]
+    if not there or any(o.cls == target.cls for o in there):
+        return ""
+    return f"{target_id} is not in view, and at the point aimed at are {', '.join(sorted(o.id for o in there))}"
+
+
+def _over(bounds: tuple[Vec3, Vec3], point: Vec3, margin: float = 0.05) -> bool:
+    """Whether ``point`` lies over the footprint of ``bounds`` (grown by ``margin``)."""
+    return all(bounds[0][k] - margin <= point[k] <= bounds[1][k] + margin for k in (0, 1))
+
+
+def outnumbered_by(target: ObjectBelief, belief: Belief, config: ExecutiveConfig = DEFAULTS,
+                   put_on: str | None = None) -> ObjectBelief | None:
     """A symbol of another class, of the same kind (pickupable or not), at the very place of ``target``
     and seen more than ``pickup_outnumbered`` times as often: the class the detector mostly gives the thing
     there (None when there is none). A chair seen as a shelf now and then, a coffee machine as a pot, a
     cloth as a CD: each drew plans, approaches and Puts as the goal's object. One believed to rest on or in
     the other is another thing, not the same one seen twice: a fork on a plate, an egg in a bowl (their
-    boxes overlap more than a coffee machine's and the pot it was taken for did, so the boxes cannot tell)."""
+    boxes overlap more than a coffee machine's and the pot it was taken for did, so the boxes cannot tell).
+    So is ``put_on``, the receptacle the agent last put ``target`` on: until seen again, a put thing's symbol
+    waits at the point aimed at, over that receptacle's middle, and a fork put at a cup that fell beside it,
+    out of view, was taken for the cup and never looked for."""
     pickupable = target.cls in PICKUPABLE
     for other in belief.objects:
-        if (other.id != target.id and other.cls != target.cls and (other.cls in PICKUPABLE) == pickupable
+        if (other.id != target.id and other.id != put_on and other.cls != target.cls
+                and (other.cls in PICKUPABLE) == pickupable
                 and other.sightings > config.pickup_outnumbered * target.sightings
                 and math.dist(other.position, target.position) <= config.pickup_same_place
                 and not _stacked(target.id, other.id, belief)):

@@ -27,7 +27,8 @@ class ExecutiveConfig:
 
     # arrivals at an object with the object not in view, in a row, before the object is blamed once
     unseen_arrivals_to_give_up: int = 5
-    # new views (a tilt each) taken while a PickUp's target is in doubt, before giving up on it
+    # new views (a tilt each) taken while a PickUp's target, or what a Put would land on, is in doubt, before
+    # giving up on it
     second_looks_before_pickup: int = 2
     pickup_same_place: float = 0.1  # metres between two symbols' positions taken for one thing
     pickup_outnumbered: float = 1.5  # another class's symbol there with more than this times the target's sightings

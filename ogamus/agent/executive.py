@@ -12,7 +12,7 @@ import math
 from dataclasses import replace
 from typing import Any
 
-from ogamus.agent.compiler import ActionCompiler, outnumbered_by, pickup_doubt
+from ogamus.agent.compiler import ActionCompiler, outnumbered_by, pickup_doubt, put_doubt
 from ogamus.agent.config import AgentConfig
 from ogamus.agent.exploring import Exploration, look_around
 from ogamus.agent.ledger import FailureLedger
@@ -52,6 +52,7 @@ class Executive:
         self.routine: Routine | None = None
         self.approach_ended: tuple[str, int] | None = None  # (object, step) a plan's approach ended in view
         self.put_to_check: tuple[str, str] | None = None  # (item, receptacle) of the plan's last Put
+        self.put_on: dict[str, str] = {}  # item -> the receptacle a plan's Put last put it on
         self.pose: tuple[float, float] = (0.0, 0.0)
         self.camera_height = 1.5
         self.navigation: NavigationRecord | None = None  # what the navigator thought this step
@@ -89,6 +90,7 @@ class Executive:
                 routine.done = True
                 if action.kind is ActionKind.PUT and routine.step is not None:
                     self.put_to_check = (routine.step.args[0], routine.step.args[-1])
+                    self.put_on[routine.step.args[0]] = routine.step.args[-1]
                 return
             routine.failures += 1
             routine.queue.clear()
@@ -141,7 +143,7 @@ class Executive:
     def _outnumbered(self, o: ObjectBelief, belief: Belief) -> bool:
         if not self.rules.plan_outnumbered or o.id == belief.holding or Atom("manipulated", (o.id,)) in belief.state:
             return False
-        return outnumbered_by(o, belief, self.rules) is not None
+        return outnumbered_by(o, belief, self.rules, self.put_on.get(o.id)) is not None
 
     def goal_reached(self, belief: Belief) -> bool:
         return self._goal_believed(belief) and (self.success_distance is None or self._near_in_view(belief))
@@ -335,16 +337,38 @@ class Executive:
         if routine.queue:
             return routine.queue.popleft()
         if routine.primitive is not None and not routine.done:
-            if routine.primitive.kind is ActionKind.PICK_UP and routine.target_id is not None:
-                doubt = pickup_doubt(routine.target_id, belief, self.rules)
-                if doubt:
-                    if routine.second_looks >= self.rules.second_looks_before_pickup:
+            doubt = self._doubt(routine, belief)
+            if doubt:
+                if routine.second_looks >= self.rules.second_looks_before_pickup:
+                    if routine.primitive.kind is ActionKind.PUT:
+                        # what the Put would land on is not the receptacle the plan meant: leave that symbol out,
+                        # keep the carried thing for another one
+                        assert routine.target_id is not None  # a doubt is only raised about a target
+                        self.ledger.leave_out(routine.target_id)
+                        self.routine = None
+                        self.plans.drop(f"gave up on {routine.label}: {doubt}")
+                    else:
                         self.give_up(routine, doubt)
-                        return None
-                    routine.second_looks += 1
-                    return Action(ActionKind.LOOK_DOWN if pose.horizon < 30.0 - 1e-6 else ActionKind.LOOK_UP)
+                    return None
+                routine.second_looks += 1
+                return Action(ActionKind.LOOK_DOWN if pose.horizon < 30.0 - 1e-6 else ActionKind.LOOK_UP)
             return routine.primitive
         return None
+
+    def _part_of(self, part: str, host: str) -> bool:
+        """Whether nearly every ``host`` in the training scenes holds a ``part`` (a sink its basin)."""
+        return self.exploration.priors().host_chance(part, host) >= self.rules.inspect_certain
+
+    def _doubt(self, routine: Routine, belief: Belief) -> str:
+        """Why the routine's PickUp or (a plan's) Put might act on another thing than its target ('' if none)."""
+        primitive, target = routine.primitive, routine.target_id
+        if primitive is None or target is None:
+            return ""
+        if primitive.kind is ActionKind.PICK_UP:
+            return pickup_doubt(target, belief, self.rules, self.put_on.get(target))
+        if primitive.kind is ActionKind.PUT and routine.step is not None and primitive.target is not None:
+            return put_doubt(target, primitive.target, belief, self._part_of)
+        return ""
 
 
 def step_kind(routine: Routine, action: Action) -> str:

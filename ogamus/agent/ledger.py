@@ -57,6 +57,10 @@ class FailureLedger:
     def blame_carried(self, object_id: str) -> None:
         """A carried object that would not go down where planned is left out at once: set it down and try
         another instance (the receptacle is blamed only if that happens again)."""
+        self.leave_out(object_id)
+
+    def leave_out(self, object_id: str) -> None:
+        """Leave ``object_id`` out at once (forgiven after ``forgive_after`` steps as blame is)."""
         self._fail(object_id, self.config.failures_to_leave_out)
 
     def _fail(self, object_id: str, count: int) -> None:

@@ -5,10 +5,11 @@ on arriving at an object that is not in view."""
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 from types import SimpleNamespace
 from typing import Any
 
-from ogamus.agent.compiler import approach_radius, outnumbered_by, pickup_doubt
+from ogamus.agent.compiler import approach_radius, outnumbered_by, pickup_doubt, put_doubt
 from ogamus.agent.config import AgentConfig, ExecutiveConfig
 from ogamus.agent.executive import Executive
 from ogamus.agent.replanning import signature
@@ -16,6 +17,7 @@ from ogamus.agent.routines import Routine, RoutineKind
 from ogamus.core.types import (
     Action,
     ActionKind,
+    ActionResult,
     Atom,
     Belief,
     EpisodeSpec,
@@ -102,6 +104,90 @@ def test_plans_leave_out_an_outnumbered_symbol_unless_held() -> None:
     off = Executive(AgentConfig(executive=ExecutiveConfig(plan_outnumbered=False)), PLANNERS.create("fast-downward"),
                     load_domain("on"), Goal.parse(GOAL), spec)
     assert [o.id for o in off.relevant(seen)] == ["cellphone_0", "bed_0"]
+
+
+def test_a_thing_put_on_a_receptacle_is_not_that_receptacle_seen_twice() -> None:
+    # until seen again, the put fork's symbol waits at the point aimed at, over the cup's middle; the fork fell
+    # beside the cup, out of view, and the frame after the Put said it is not in it
+    fork = thing("fork_0", "fork", 7, None, position=(0.19, 0.83, 1.04))
+    cup = thing("cup_0", "cup", 25, (95, 115, 130, 135), position=(0.18, 0.85, 0.97))
+    bed = thing("bed_0", "bed", 9, (0, 150, 224, 224), position=(3.0, 0.0, 0.3))
+    spec = EpisodeSpec("put-on-cup", "on", SceneSpec("kitchen", 1), "(exists (?o1 - fork ?o2 - bed) (on ?o1 ?o2))",
+                       "on", (0.0, 0.0, 0.0), 0.0)
+    check = Executive(AgentConfig(), PLANNERS.create("fast-downward"), load_domain("on"),
+                      Goal.parse(spec.goal), spec)
+    after_put = belief([fork, cup, bed])
+    assert outnumbered_by(fork, after_put) is not None and "fork_0" not in [o.id for o in check.relevant(after_put)]
+    assert outnumbered_by(fork, after_put, put_on="cup_0") is None
+    assert pickup_doubt("fork_0", after_put, put_on="cup_0") == ""
+    check.routine = Routine("put", PlanStep("put_on", ("fork_0", "cup_0")), RoutineKind.PRIMITIVE, target_id="cup_0",
+                            primitive=Action(ActionKind.PUT, (0.19, 0.83, 1.03), "cup_0"), faced=True)
+    check.after(Action(ActionKind.PUT, (0.19, 0.83, 1.03), "cup_0"), ActionResult.ok())
+    assert [o.id for o in check.relevant(after_put)] == ["fork_0", "bed_0"]
+    # another thing seen far more often where the put one waits is still a rival (a pillow carried for a bat)
+    towel = thing("towel_0", "towel", 25, (95, 115, 130, 135), position=(0.2, 0.84, 1.0))
+    assert [o.id for o in check.relevant(belief([fork, cup, towel, bed]))] == ["bed_0"]
+
+
+def furniture(oid: str, cls: str, sightings: int, lo: tuple[float, float, float], hi: tuple[float, float, float],
+              seen: bool) -> ObjectBelief:
+    centre = tuple((a + b) / 2 for a, b in zip(lo, hi, strict=True))
+    return ObjectBelief(oid, cls, centre, tuple(b - a for a, b in zip(lo, hi, strict=True)), sightings, 0.7, 0, 5,
+                        bbox=(50, 100, 150, 200) if seen else None, seen_now=seen, bounds=(lo, hi))
+
+
+AIMED = (2.45, -1.5, 0.96)
+PHANTOM_COUNTER = furniture("countertop_6", "countertop", 3, (2.2, -1.8, 0.6), (2.8, -1.2, 0.95), seen=False)
+BURNER = furniture("stoveburner_2", "stoveburner", 14, (2.1, -1.9, 0.9), (2.9, -1.1, 0.95), seen=True)
+
+
+def test_a_put_on_a_receptacle_not_in_view_where_other_furniture_is_is_in_doubt() -> None:
+    # a burner taken for a counter: the frame of the Put shows the burner at the point aimed at, not the counter
+    assert "stoveburner_2" in put_doubt("countertop_6", AIMED, belief([PHANTOM_COUNTER, BURNER]))
+    seen_counter = replace(PHANTOM_COUNTER, seen_now=True, bbox=(40, 90, 160, 210))
+    assert put_doubt("countertop_6", AIMED, belief([seen_counter, BURNER])) == ""
+    # another symbol of its class there is the same thing seen apart; nothing seen there is no reason
+    other_counter = furniture("countertop_0", "countertop", 7, (2.1, -1.9, 0.6), (2.9, -1.1, 0.93), seen=True)
+    assert put_doubt("countertop_6", AIMED, belief([PHANTOM_COUNTER, BURNER, other_counter])) == ""
+    assert put_doubt("countertop_6", AIMED, belief([PHANTOM_COUNTER])) == ""
+    far_burner = furniture("stoveburner_3", "stoveburner", 9, (3.3, -1.7, 0.9), (3.6, -1.4, 0.95), seen=True)
+    assert put_doubt("countertop_6", AIMED, belief([PHANTOM_COUNTER, far_burner])) == ""
+    # from close by a bathtub shows its basin: a part of the target is no rival
+    tub = furniture("bathtub_1", "bathtub", 9, (0.4, -2.3, 0.0), (1.2, -1.5, 0.6), seen=False)
+    basin = furniture("bathtubbasin_0", "bathtubbasin", 9, (0.5, -2.2, 0.1), (1.1, -1.6, 0.4), seen=True)
+    aimed = (0.77, -1.87, 0.6)
+    assert "bathtubbasin_0" in put_doubt("bathtub_1", aimed, belief([tub, basin]))
+    assert put_doubt("bathtub_1", aimed, belief([tub, basin]),
+                     lambda part, host: (part, host) == ("bathtubbasin", "bathtub")) == ""
+    check = Executive(AgentConfig(), PLANNERS.create("fast-downward"), load_domain("on"),
+                      Goal.parse("(exists (?o1 - soapbar ?o2 - bathtub) (on ?o1 ?o2))"),
+                      EpisodeSpec("tub", "on", SceneSpec("bathroom", 1), "(exists (?o1 - soapbar ?o2 - bathtub) "
+                                  "(on ?o1 ?o2))", "on", (0.0, 0.0, 0.0), 0.0))
+    assert check._part_of("bathtubbasin", "bathtub") and not check._part_of("stoveburner", "countertop")
+
+
+def test_a_put_in_doubt_looks_again_then_leaves_the_receptacle_out_and_keeps_the_thing() -> None:
+    spec = EpisodeSpec("put-check", "on", SceneSpec("kitchen", 1), "(exists (?o1 - kettle ?o2 - countertop) "
+                       "(on ?o1 ?o2))", "on", (0.0, 0.0, 0.0), 0.0)
+    check = Executive(AgentConfig(), PLANNERS.create("fast-downward"), load_domain("on"), Goal.parse(spec.goal), spec)
+    routine = check.routine = Routine("put", PlanStep("put_on", ("kettle_0", "countertop_6")), RoutineKind.PRIMITIVE,
+                                      target_id="countertop_6", primitive=Action(ActionKind.PUT, AIMED, "countertop_6"),
+                                      faced=True)
+    kettle = thing("kettle_0", "kettle", 16, None, position=(2.0, -1.5, 1.3))
+    carrying = Belief(step=5, objects=(PHANTOM_COUNTER, BURNER, kettle), holding="kettle_0")
+    looks = [check.routine_action(routine, carrying, observation(h)) for h in (0.0, 30.0)]
+    assert [a.kind if a else None for a in looks] == [ActionKind.LOOK_DOWN, ActionKind.LOOK_UP]
+    assert check.routine_action(routine, carrying, observation()) is None
+    assert check.routine is None and check.ledger.left_out("countertop_6") and not check.ledger.left_out("kettle_0")
+    assert "stoveburner_2" in check.plans.message
+    # seen at last, the Put goes ahead
+    again = check.routine = Routine("put", PlanStep("put_on", ("kettle_0", "countertop_0")), RoutineKind.PRIMITIVE,
+                                    target_id="countertop_0", primitive=Action(ActionKind.PUT, AIMED, "countertop_0"),
+                                    faced=True)
+    counter = furniture("countertop_0", "countertop", 7, (2.1, -1.9, 0.6), (2.9, -1.1, 0.93), seen=True)
+    action = check.routine_action(again, Belief(step=6, objects=(counter, BURNER, kettle), holding="kettle_0"),
+                                  observation())
+    assert action is not None and action.kind is ActionKind.PUT
 
 
 def pickup_routine(target: str) -> Routine:
