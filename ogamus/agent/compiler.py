@@ -11,7 +11,7 @@ import numpy as np
 from ogamus.agent.config import ExecutiveConfig
 from ogamus.agent.ledger import FailureLedger, Point
 from ogamus.agent.routines import Routine, RoutineKind, primitive_of
-from ogamus.belief.spatial import distance_to_bounds
+from ogamus.belief.spatial import distance_to_bounds, inside_bounds
 from ogamus.belief.vocabulary import SUPPORT
 from ogamus.core.classes import OPENABLE, PICKUPABLE, RECEPTACLE
 from ogamus.core.types import Action, ActionKind, Atom, Belief, ObjectBelief, Vec3
@@ -172,15 +172,11 @@ def put_doubt(target_id: str, aimed: Vec3, belief: Belief,
     if target.seen_now:
         return ""
     there = [o for o in belief.objects if o.seen_now and o.id != belief.holding and o.cls in RECEPTACLE
-             and o.bounds is not None and _over(o.bounds, aimed) and not part_of(o.cls, target.cls)]
+             and o.bounds is not None and inside_bounds(aimed, o.bounds, 0.05, math.inf)  # over its footprint
+             and not part_of(o.cls, target.cls)]
     if not there or any(o.cls == target.cls for o in there):
         return ""
     return f"{target_id} is not in view, and at the point aimed at are {', '.join(sorted(o.id for o in there))}"
-
-
-def _over(bounds: tuple[Vec3, Vec3], point: Vec3, margin: float = 0.05) -> bool:
-    """Whether ``point`` lies over the footprint of ``bounds`` (grown by ``margin``)."""
-    return all(bounds[0][k] - margin <= point[k] <= bounds[1][k] + margin for k in (0, 1))
 
 
 def outnumbered_by(target: ObjectBelief, belief: Belief, config: ExecutiveConfig = DEFAULTS,
