@@ -116,6 +116,10 @@ class Executive:
             self.ledger.blame(routine.target_id, self.pose)
         elif routine.step is None and routine.goal is not None:
             self.exploration.unreachable(routine.goal)
+        self._drop(routine, why)
+
+    def _drop(self, routine: Routine, why: str) -> None:
+        """End ``routine`` and the plan it served (the reason in the words ``ogamus diagnose`` reads)."""
         self.routine = None
         self.plans.drop(f"gave up on {routine.label}: {why}")
 
@@ -345,8 +349,7 @@ class Executive:
                         # keep the carried thing for another one
                         assert routine.target_id is not None  # a doubt is only raised about a target
                         self.ledger.leave_out(routine.target_id)
-                        self.routine = None
-                        self.plans.drop(f"gave up on {routine.label}: {doubt}")
+                        self._drop(routine, doubt)
                     else:
                         self.give_up(routine, doubt)
                     return None
